@@ -11,6 +11,8 @@ from saliency.geometry import (
     ball_members,
     build_grid,
     effective_radii,
+    floored_balls,
+    floored_grid,
     in_cell_order,
     kth_neighbour_distances,
     normalise_scale,
@@ -70,6 +72,38 @@ def test_kth_neighbour_distances_match_a_tree(cloud, cell):
                        np.linalg.norm(few - query, axis=1).max())
     with pytest.raises(ValueError, match="k="):
         kth_neighbour_distances(grid, cloud, 0)
+
+
+@pytest.mark.parametrize(("k", "radius"), [(9, 0.01), (31, 0.01), (9, 0.6)])
+def test_floored_balls_match_a_tree(cloud, k, radius):
+    """One scan gives the k-th distances, the floored balls and the nearest members."""
+    slack = 1 + 1e-6
+    tree = cKDTree(cloud)
+    kth_expected = tree.query(cloud, k=[k])[0][:, 0]
+    radii = np.maximum(radius, kth_expected) * slack
+    own = np.arange(len(cloud))
+    for grid in (build_grid(cloud, 0.05), floored_grid(cloud, radius, k)):
+        kth, indptr, indices, nearest = floored_balls(grid, cloud, k, radius, slack,
+                                                      nearest=6, own=own)
+        assert np.allclose(kth, kth_expected)
+        for i in range(0, len(cloud), 23):
+            members = indices[indptr[i] : indptr[i + 1]]
+            expected = sorted(tree.query_ball_point(cloud[i], radii[i]))
+            assert sorted(members.tolist()) == expected
+            others = np.array([j for j in expected if j != i])
+            by_distance = others[np.argsort(np.linalg.norm(cloud[others] - cloud[i], axis=1),
+                                            kind="stable")]
+            assert nearest[i].tolist() == by_distance[:6].tolist()
+        # without members: the same distances, sizes and nearest members
+        again = floored_balls(grid, cloud, k, radius, slack, members=False, nearest=6, own=own)
+        assert again[2] is None
+        assert np.array_equal(again[0], kth) and np.array_equal(again[1], indptr)
+        assert np.array_equal(again[3], nearest)
+    # balls far larger than k (radius 0.6) outgrow the first buffer; k = all points works
+    assert floored_balls(build_grid(cloud, 0.05), cloud[:5], len(cloud), 0.0, slack)[1][-1] == (
+        5 * len(cloud))
+    with pytest.raises(ValueError, match="k="):
+        floored_balls(build_grid(cloud, 0.05), cloud, 0, radius)
 
 
 def test_grid_rejects_bad_cell(cloud):

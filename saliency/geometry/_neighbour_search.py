@@ -317,3 +317,172 @@ def kth_neighbour_distances(grid: PointGrid, queries: np.ndarray, k: int) -> np.
     _kth_scan(grid.points, grid.keys, grid.table, grid.origin, grid.dims, grid.cell,
               queries, k, out)
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _floored_ball_scan(grid_points, order, keys, table, origin, dims, cell, queries, k,
+                       radius, slack, first_query, own, kth, sizes, nearest, members,
+                       used):  # pragma: no cover - compiled
+    """Balls of radius ``max(radius, k-th neighbour distance) * slack``, one scan per query.
+
+    The points within a search reach are gathered with their squared
+    distances, the ``k`` smallest in a max-heap; once there are ``k`` the
+    heap's top is the exact k-th neighbour distance, and the ball is the
+    gathered points within its radius (the reach is widened first if the
+    ball pokes out of it). Fills ``kth``, ``sizes`` and the nearest members
+    (point ``own[q]`` excluded; ``nearest`` may have 0 columns) from
+    ``first_query`` on and, unless ``members`` is empty, appends the members
+    at ``members[used:]``; stops before a query whose members do not fit.
+    Returns the next query to process and the new ``used``.
+    """
+    fill = members.shape[0] > 0
+    n_nearest = nearest.shape[1]
+    closest = np.empty(n_nearest)
+    # a query gathers at most every point
+    gathered = np.empty(grid_points.shape[0])
+    gathered_index = np.empty(grid_points.shape[0], np.int64)
+    best = np.empty(k)
+    lo = np.empty(3, np.int64)
+    hi = np.empty(3, np.int64)
+    previous = cell if first_query == 0 else max(kth[first_query - 1], 1e-3 * cell)
+    for q in range(first_query, queries.shape[0]):
+        # queries in cell order have similar answers: start just above the last one
+        reach = max(1.1 * previous, radius * slack)
+        settled = False
+        while True:
+            whole_grid = True
+            _cell_bounds(queries[q], reach, origin, dims, cell, lo, hi)
+            for a in range(3):
+                whole_grid = whole_grid and lo[a] == 0 and hi[a] == dims[a] - 1
+            reach2 = np.inf if whole_grid else reach * reach
+            n = 0
+            found = 0
+            for cx in range(lo[0], hi[0] + 1):
+                for cy in range(lo[1], hi[1] + 1):
+                    base = (cx * dims[1] + cy) * dims[2]
+                    first = _first_point(keys, table, base + lo[2])
+                    last = _first_point(keys, table, base + hi[2] + 1)
+                    for m in range(first, last):
+                        dx = grid_points[m, 0] - queries[q, 0]
+                        dy = grid_points[m, 1] - queries[q, 1]
+                        dz = grid_points[m, 2] - queries[q, 2]
+                        dist = dx * dx + dy * dy + dz * dz
+                        if dist > reach2:
+                            continue
+                        gathered[n] = dist
+                        gathered_index[n] = m
+                        n += 1
+                        if found < k:
+                            _heap_push(best, found, dist)
+                            found += 1
+                        elif dist < best[0]:
+                            _heap_replace_top(best, k, dist)
+            if found == k:
+                if not settled:
+                    kth[q] = np.sqrt(best[0])
+                    settled = True
+                ball = max(radius, kth[q]) * slack
+                ball2 = ball * ball
+                # every point of the ball has been gathered
+                if ball2 <= reach2:
+                    break
+                reach = ball
+            else:
+                reach *= 1.5
+        count = 0
+        found = 0
+        nearest[q, :] = -1
+        for g in range(n):
+            dist = gathered[g]
+            if dist > ball2:
+                continue
+            count += 1
+            j = order[gathered_index[g]]
+            if n_nearest == 0 or j == own[q] or (found == n_nearest and dist >= closest[-1]):
+                continue
+            # insertion into the sorted list of the closest so far (earlier members win ties)
+            slot = found if found < n_nearest else n_nearest - 1
+            while slot > 0 and closest[slot - 1] > dist:
+                closest[slot] = closest[slot - 1]
+                nearest[q, slot] = nearest[q, slot - 1]
+                slot -= 1
+            closest[slot] = dist
+            nearest[q, slot] = j
+            found = min(found + 1, n_nearest)
+        if fill:
+            if used + count > members.shape[0]:
+                return q, used
+            for g in range(n):
+                if gathered[g] <= ball2:
+                    members[used] = order[gathered_index[g]]
+                    used += 1
+        sizes[q] = count
+        previous = max(kth[q], 1e-3 * cell)
+    return queries.shape[0], used
+
+
+def floored_balls(
+    grid: PointGrid, queries: np.ndarray, k: int, radius: float, slack: float = 1.0,
+    members: bool = True, nearest: int = 0, own: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
+    """Balls of radius ``max(radius, d_k) · slack`` around each query, ``d_k`` its k-th neighbour.
+
+    One scan per query gives both the k-th neighbour distance
+    (:func:`kth_neighbour_distances`) and the ball (:func:`ball_members`),
+    with the same distances and comparisons as those two, so the same
+    values and members.
+
+    Parameters
+    ----------
+    grid : PointGrid
+    queries : (Q, 3) float array
+    k : int
+        ``1 <= k <=`` number of grid points; a query that is a grid point counts itself.
+    radius : float
+        Smallest ball radius, point units (>= 0).
+    slack : float
+        Relative enlargement of every ball (>= 1).
+    members : bool
+        Also return the members (otherwise only the distances and the sizes).
+    nearest : int
+        Also list this many members of each ball nearest to its query.
+    own : (Q,) int array, optional
+        Input index of each query's own point, left out of its nearest
+        members (-1 or None: none).
+
+    Returns
+    -------
+    kth : (Q,) float64 array
+        Distance to the k-th nearest grid point, point units.
+    indptr : (Q + 1,) int64 array
+        CSR offsets of the balls (``np.diff(indptr)`` are their sizes).
+    indices : (nnz,) int64 array, or None
+        Input point indices of the members (in the grid's cell order within
+        a ball); None when ``members`` is False.
+    closest : (Q, nearest) int64 array
+        The ``nearest`` members closest to each query, nearest first (ties:
+        cell order), as :meth:`Neighbourhoods.nearest`; -1 where a ball has
+        too few.
+    """
+    if not 1 <= k <= len(grid.order):
+        raise ValueError(f"k={k}: expected 1 <= k <= {len(grid.order)} (the number of points)")
+    queries = np.ascontiguousarray(queries, dtype=np.float64)
+    kth = np.empty(len(queries))
+    sizes = np.empty(len(queries), dtype=np.int64)
+    own = np.full(len(queries), -1, dtype=np.int64) if own is None else np.ascontiguousarray(
+        own, dtype=np.int64)
+    closest = np.full((len(queries), nearest), -1, dtype=np.int64)
+    # balls hold about k points; the buffer grows when they hold more
+    indices = np.empty(len(queries) * (k + 1) if members else 0, dtype=np.int64)
+    next_query, used = 0, 0
+    while True:
+        next_query, used = _floored_ball_scan(
+            grid.points, grid.order, grid.keys, grid.table, grid.origin, grid.dims, grid.cell,
+            queries, k, float(radius), float(slack), next_query, own, kth, sizes, closest,
+            indices, used)
+        if next_query == len(queries):
+            break
+        indices = np.concatenate([indices, np.empty(len(indices) + 1, dtype=np.int64)])
+    indptr = np.zeros(len(queries) + 1, dtype=np.int64)
+    np.cumsum(sizes, out=indptr[1:])
+    return kth, indptr, indices[:used] if members else None, closest

@@ -20,6 +20,9 @@ from saliency.geometry._neighbour_search import (
     kth_neighbour_distances,
 )
 
+# points sampled to estimate the typical k-th neighbour distance (:func:`floored_grid`)
+_PILOT_QUERIES = 1024
+
 
 @dataclass(frozen=True)
 class Neighbourhoods:
@@ -293,6 +296,30 @@ def neighbourhood_grid(
     """
     factor = 1.0 if ball_size is None else float(np.clip(np.sqrt(40.0 / ball_size), 1.0, 2.0))
     return _search_grid(points, factor * float(np.median(radii)))
+
+
+def floored_grid(points: np.ndarray, radius: float, k: int) -> PointGrid:
+    """Search grid suited to balls of radius ``max(radius, d_k)``, ``d_k`` the k-th neighbour.
+
+    ``d_k`` is estimated on an evenly strided sample of about 1024 points
+    (deterministic for a given point order), then the cell follows
+    :func:`neighbourhood_grid`'s rule for the estimated radii and ball sizes.
+
+    Parameters
+    ----------
+    points : (N, 3) float array
+    radius : float
+        Smallest ball radius, point units (> 0).
+    k : int
+        ``1 <= k <= N``; a point counts itself.
+    """
+    pilot_grid = _search_grid(points, 2 * radius)
+    sample = points[:: max(1, len(points) // _PILOT_QUERIES)]
+    kth = kth_neighbour_distances(pilot_grid, sample, k)
+    radii = np.maximum(radius, kth)
+    # on a surface a ball of radius r holds about k (r / d_k)² points
+    ball_size = k * float(np.median((radii / np.maximum(kth, np.finfo(float).tiny)) ** 2))
+    return neighbourhood_grid(points, radii, ball_size)
 
 
 def knn_neighbourhoods(

@@ -137,7 +137,8 @@ def orient_normals(
     rows = np.repeat(np.arange(n), neighbours.shape[1])
     cols = neighbours.ravel()
     rows, cols = rows[cols >= 0], cols[cols >= 0]
-    by_weight = np.argsort(_edge_weights(normals, rows, cols))
+    # stable: equal weights (flat regions) keep the row-major edge order
+    by_weight = np.argsort(_edge_weights(normals, rows, cols), kind="stable")
     return _orient_along_spanning_forest(
         points, normals, rows[by_weight].astype(np.int64), cols[by_weight].astype(np.int64)
     )

@@ -30,9 +30,9 @@ from saliency.geometry import (
     ball_counts,
     ball_neighbourhoods,
     bounding_radius,
+    floored_balls,
+    floored_grid,
     in_cell_order,
-    kth_neighbour_distances,
-    neighbourhood_grid,
     normalise_scale,
     orient_normals,
     pca_frames,
@@ -115,6 +115,47 @@ class NeighbourhoodChunks:
         self._kept: Neighbourhoods | None = None
         # sizes are counted on the first pass and reused by the later ones
         self._sizes = np.full(n, -1, dtype=np.int64)
+
+    @classmethod
+    def floored(
+        cls, points: np.ndarray, radius: float, k_min: int, grid: PointGrid, chunk_size: int,
+        nearest: int = 0,
+    ) -> tuple[NeighbourhoodChunks, np.ndarray]:
+        """Balls of radius ``r_i = max(radius, k_min-th neighbour distance)`` (the knn floor).
+
+        The radii, the ball sizes, the nearest members and (with a single
+        chunk) the members come from one scan
+        (:func:`saliency.geometry.floored_balls`).
+
+        Parameters
+        ----------
+        points : (N, 3) float array, the points of ``grid`` in its cell order
+        radius : float
+            Base radius, point units.
+        k_min : int
+            Fewest neighbours besides the centre.
+        grid : PointGrid
+        chunk_size : int
+        nearest : int
+            How many nearest members of each ball to list (centre excluded).
+
+        Returns
+        -------
+        hoods : NeighbourhoodChunks
+        nearest : (N, nearest) int64 array, as :meth:`Neighbourhoods.nearest`.
+        """
+        single = chunk_size >= len(points)
+        centres = np.arange(len(points), dtype=np.int64)
+        # the centre is a grid point at distance 0: the (k_min + 1)-th is its k_min-th neighbour
+        kth, indptr, indices, closest = floored_balls(
+            grid, points, k_min + 1, radius, RADIUS_SLACK, members=single, nearest=nearest,
+            own=centres)
+        hoods = cls(points, np.maximum(radius, kth), grid, chunk_size)
+        hoods._sizes = np.diff(indptr)
+        if single:
+            hoods._kept = Neighbourhoods(indptr=indptr, indices=indices, radii=hoods.radii,
+                                         centres=centres)
+        return hoods, closest
 
     def __iter__(self) -> Iterator[tuple[int, int, Neighbourhoods]]:
         for start, stop in self.bounds:
@@ -424,28 +465,28 @@ class SparseCodingSaliency(SaliencyMethod):
             unit = scale
         base_radius = float(params["radius"]) * unit
 
-        # cells of 2r: right for the k_min floor on sparse clouds, cheap on dense ones
-        first_grid = neighbourhood_grid(points, np.array([2 * base_radius]))
-        order = canonical[first_grid.order]
-        grid = in_cell_order(first_grid)
+        # one grid, its points renumbered in cell order: every ball lists its members in
+        # increasing (cell-order) index, whatever the chunks
+        cell_grid = floored_grid(points, base_radius, k_min + 1)
+        order = canonical[cell_grid.order]
+        grid = in_cell_order(cell_grid)
         local = grid.points
-        # the k_min-th neighbour (the centre counts itself)
-        kth = kth_neighbour_distances(grid, local, k_min + 1)
-        if params["radius_rule"] == "knn_floor":
-            radii = np.maximum(base_radius, kth)
+        chunk_size = int(params["chunk_size"])
+        floored = params["radius_rule"] == "knn_floor"
+        if floored:
+            hoods, nearest = NeighbourhoodChunks.floored(
+                local, base_radius, k_min, grid, chunk_size, ORIENTATION_NEIGHBOURS)
         else:
             radii = adaptive_radii(local, grid, k_min, int(params["max_neighbours"]),
                                    float(params["max_radius"]) * unit)
-        # on a surface a ball of radius r_i holds about (k_min + 1)(r_i / kth)² points
-        ball_size = (k_min + 1) * float(np.median((radii / np.maximum(kth, 1e-300)) ** 2))
-        grid = neighbourhood_grid(local, radii, ball_size)
-        hoods = NeighbourhoodChunks(local, radii, grid, int(params["chunk_size"]))
+            hoods = NeighbourhoodChunks(local, radii, grid, chunk_size)
+            nearest = np.empty((len(local), ORIENTATION_NEIGHBOURS), dtype=np.int64)
+        radii = hoods.radii
 
         n = len(local)
         normals = np.empty((n, 3))
         gaussian = np.empty(n)
         surrounding = np.empty((n, ray_count(params["theta"])), dtype=np.int64)
-        nearest = np.empty((n, ORIENTATION_NEIGHBOURS), dtype=np.int64)
         for start, stop, chunk in hoods:
             _, _, frames = pca_frames(local, chunk)
             normals[start:stop] = frames[:, :, 0]
@@ -453,7 +494,8 @@ class SparseCodingSaliency(SaliencyMethod):
             surrounding[start:stop] = surrounding_centres(
                 local, chunk, frames, params["theta"], params["ring"]
             )
-            nearest[start:stop] = chunk.nearest(local, ORIENTATION_NEIGHBOURS)
+            if not floored:
+                nearest[start:stop] = chunk.nearest(local, ORIENTATION_NEIGHBOURS)
         normals = orient_normals(local, normals, neighbours=nearest)
 
         scaling = params["feature_scaling"]
