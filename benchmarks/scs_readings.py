@@ -17,12 +17,16 @@ references. For every configuration the study measures:
   the paper's Fig. 9 (σ = 30 % of the mean nearest-neighbour distance,
   :func:`datasets.sampling.add_noise`) or by a jitter of σ = 1e-3 R per
   coordinate; no correspondence is needed, a vertex keeps its index;
-* **speed**: the fastest of three runs on mesh 336 (15,505 vertices).
+* **speed**: the fastest of seven runs on mesh 336 (15,505 vertices), the
+  SCS readings interleaved among themselves in a rotating order
+  (:func:`measure_speed`), and the 10^6-point cost of the candidates.
 
 The default rule (:func:`choose_default`): among the SCS readings whose
-median stability at Fig. 9 noise is at least 0.9 and whose time on mesh 336
-is at most 1.5x the first build's, the best mean of the landmark and
-synthetic mean AUCs.
+median stability at Fig. 9 noise is at least 0.9 over every real mesh (the
+finalists, :func:`finalists`, within :data:`FINALIST_MARGIN` of the gate on
+the screen, are measured on all of them) and whose time on mesh 336 and on
+10^6 points is at most 1.5x the first build's, the best mean of the landmark
+and synthetic mean AUCs.
 
 Outputs in ``--out``: ``stability_per_model.csv`` (reused on a rerun: only
 missing rows are computed), ``landmarks_{auc,nss,lcc}_per_class.csv/.md``,
@@ -93,6 +97,9 @@ PERTURBATIONS = ("fig9_noise", "jitter_1e-3R")
 FIG9_NOISE = 0.3  # σ as a fraction of the mean nearest-neighbour distance
 JITTER = 1e-3  # σ as a fraction of the bounding radius R
 STABILITY_GATE = 0.9
+# readings within this of the gate on the screen are measured on every mesh before the rule
+# decides: about two standard errors of a median over ~95 meshes whose stabilities spread ~0.1
+FINALIST_MARGIN = 0.03
 COST_GATE = 1.5  # at most this times the first build's time, on mesh 336 and on 10^6 points
 DENSE_POINTS = 1_000_000
 SPEED_MESH = 336
@@ -190,20 +197,30 @@ def measure_scores(dataset_spec: str, configs: dict[str, tuple[str, dict]], runs
     return results
 
 
-def measure_speed(mesh: Path, configs: dict[str, tuple[str, dict]], repeats: int = 5
+def measure_speed(mesh: Path, configs: dict[str, tuple[str, dict]], repeats: int = 7
                   ) -> pd.DataFrame:
     """Fastest of ``repeats`` runs of every configuration on one mesh, seconds.
 
-    The runs are interleaved (every configuration once, then again), so that
-    all of them see the same machine load; ``ratio`` is to the first build.
+    The SCS readings are timed among themselves and the references (CS, PW)
+    afterwards, each group after one untimed warm-up round (compiled kernels
+    loaded, caches warm). Within a group the runs are interleaved (every
+    configuration once per round) and the order is rotated every round, so
+    that all see the same machine load and none always follows a heavier
+    one. ``ratio`` is to the first build.
     """
     points, _ = read_points(mesh)
     best = dict.fromkeys(configs, np.inf)
-    for _ in range(repeats):
-        for config, (method, params) in configs.items():
-            start = time.perf_counter()
-            make_method(method, **params).compute(points)
-            best[config] = min(best[config], time.perf_counter() - start)
+    readings = [c for c, (method, _) in configs.items() if method == "scs"]
+    references = [c for c in configs if c not in readings]
+    for group in (readings, references):
+        for round_index in range(repeats + 1):
+            shift = round_index % max(len(group), 1)
+            for config in group[shift:] + group[:shift]:
+                method, params = configs[config]
+                start = time.perf_counter()
+                make_method(method, **params).compute(points)
+                if round_index > 0:
+                    best[config] = min(best[config], time.perf_counter() - start)
     return pd.DataFrame({"config": list(best), "seconds": list(best.values()),
                          "ratio": [seconds / best["first_build"] for seconds in best.values()],
                          "n_points": len(points)})
@@ -225,19 +242,25 @@ def dense_cloud(n: int, seed: int = 0) -> np.ndarray:
 
 
 def dense_cost(params: dict[str, Any], points: np.ndarray) -> float:
-    """Time of SCS with ``params`` over the first build's, one run each, on ``points``."""
-    times = []
-    for setting in (FIRST_BUILD, params):
+    """Time of SCS with ``params`` over the first build's on ``points``.
+
+    The faster of two runs each, in the order first build, reading, reading,
+    first build (each run takes tens of seconds at 10^6 points).
+    """
+    times: dict[str, list[float]] = {"first_build": [], "reading": []}
+    for name in ("first_build", "reading", "reading", "first_build"):
         start = time.perf_counter()
-        make_method("scs", **setting).compute(points)
-        times.append(time.perf_counter() - start)
-    return times[1] / times[0]
+        make_method("scs", **(FIRST_BUILD if name == "first_build" else params)).compute(points)
+        times[name].append(time.perf_counter() - start)
+    return min(times["reading"]) / min(times["first_build"])
 
 
 def choose_default(summary: pd.DataFrame, dense: dict[str, float] | None = None) -> str:
     """The default reading (the rule of the study; see ``reports/scs_readings/README.md``).
 
-    1. Gates: median Pearson stability at Fig. 9 noise >= :data:`STABILITY_GATE`;
+    1. Gates: median Pearson stability at Fig. 9 noise >= :data:`STABILITY_GATE`
+       (over every mesh measured for the reading: all of them for the finalists,
+       :func:`finalists`, the screen for the others);
        time at most :data:`COST_GATE` x the first build's on mesh 336 and, where
        measured (``dense``), on 10^6 points (the performance bound a default must
        meet).
@@ -249,7 +272,7 @@ def choose_default(summary: pd.DataFrame, dense: dict[str, float] | None = None)
     Parameters
     ----------
     summary : DataFrame indexed by config, with columns ``landmarks_auc``,
-        ``synthetic_auc``, ``stability_fig9_noise`` and ``cost_vs_first_build``.
+        ``synthetic_auc``, ``stability_fig9_noise_all`` and ``cost_vs_first_build``.
     dense : dict, optional
         Cost at 10^6 points over the first build's, per reading measured.
 
@@ -264,17 +287,27 @@ def choose_default(summary: pd.DataFrame, dense: dict[str, float] | None = None)
         [dense.get(c, 0.0) <= COST_GATE for c in readings.index], index=readings.index)
     if not affordable.any():
         raise ValueError(f"no SCS reading is within {COST_GATE}x the first build's time")
-    stable = readings["stability_fig9_noise"] >= STABILITY_GATE
+    stable = readings["stability_fig9_noise_all"] >= STABILITY_GATE
     passing = readings[stable & affordable]
     if len(passing):
         return str(passing[["landmarks_auc", "synthetic_auc"]].mean(axis=1).idxmax())
-    return str(readings.loc[affordable, "stability_fig9_noise"].idxmax())
+    return str(readings.loc[affordable, "stability_fig9_noise_all"].idxmax())
+
+
+def finalists(summary: pd.DataFrame) -> list[str]:
+    """The readings the rule may choose, to be measured on every mesh: the first build and
+    every reading within the mesh cost gate whose screen stability at Fig. 9 noise is
+    within :data:`FINALIST_MARGIN` of the gate."""
+    readings = summary.loc[[c for c in summary.index if c in READINGS]]
+    near = ((readings["stability_fig9_noise"] >= STABILITY_GATE - FINALIST_MARGIN)
+            & (readings["cost_vs_first_build"] <= COST_GATE))
+    return ["first_build", *[c for c in readings.index[near] if c != "first_build"]]
 
 
 def passes_gates(summary: pd.DataFrame, config: str, dense: dict[str, float]) -> bool:
     """Whether ``config`` meets both gates of :func:`choose_default`."""
     row = summary.loc[config]
-    return bool(row["stability_fig9_noise"] >= STABILITY_GATE
+    return bool(row["stability_fig9_noise_all"] >= STABILITY_GATE
                 and row["cost_vs_first_build"] <= COST_GATE
                 and dense.get(config, 0.0) <= COST_GATE)
 
@@ -429,21 +462,26 @@ def main(argv: list[str] | None = None) -> int:
     speed = measure_speed(args.meshes / f"{SPEED_MESH}.off", configs)
     with atomic_write(args.out / "speed.csv") as handle:
         speed.to_csv(handle, index=False)
-    summary = summarise(scores, stability, speed, screen)
+    on_screen = summarise(scores, stability, speed, screen)
+
+    def on_every_mesh(names: list[str]) -> pd.DataFrame:
+        """The summary with ``names`` measured on every mesh ("_all" columns); the other
+        configurations keep their screen."""
+        full = {name: configs[name] for name in names}
+        table = pd.concat([stability, measure_stability(args.meshes, ids, full, stability_file)])
+        table = table.drop_duplicates(["model_id", "config", "perturbation"])
+        table = table[table["model_id"].isin(screen) | table["config"].isin(full)]
+        return summarise(scores, table, speed, screen)
+
+    chosen_from = finalists(on_screen)
+    summary = on_every_mesh(chosen_from)
     try:
         choice, dense = select_default(summary)
     except ValueError as exc:
         print(f"scs_readings: {exc}", file=sys.stderr)
         choice, dense = None, {}
-    if choice:
-        full = {name: configs[name] for name in ("first_build", choice)}
-        stability = pd.concat([stability,
-                               measure_stability(args.meshes, ids, full, stability_file)])
-        stability = stability.drop_duplicates(["model_id", "config", "perturbation"])
-        # "_all" columns: every mesh for these two, nothing more than the screen for the others
-        stability = stability[stability["model_id"].isin(screen)
-                              | stability["config"].isin(full)]
-        summary = summarise(scores, stability, speed, screen)
+    if choice and choice not in chosen_from:
+        summary = on_every_mesh([*chosen_from, choice])
     summary["cost_vs_first_build_1e6"] = pd.Series(dense)
     per_class = per_class_means(scores["landmarks"], list(configs))
     lambdas = (lambda_table(datasets, READINGS[choice], args.runs_dir, args.jobs, args.meshes,

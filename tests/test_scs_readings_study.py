@@ -12,6 +12,7 @@ from benchmarks.scs_readings import (
     REFERENCES,
     choose_default,
     configurations,
+    finalists,
     measure_stability,
     passes_gates,
     perturbed,
@@ -23,9 +24,13 @@ from saliency.geometry import bounding_radius
 from tests.test_scs import bumpy_sphere
 
 
-def _summary(rows: dict[str, tuple[float, float, float, float]]) -> pd.DataFrame:
-    return pd.DataFrame(rows, index=["landmarks_auc", "synthetic_auc",
-                                     "stability_fig9_noise", "cost_vs_first_build"]).T
+def _summary(rows: dict[str, tuple[float, ...]]) -> pd.DataFrame:
+    """Rows of (landmarks AUC, synthetic AUC, stability on every mesh measured, cost[,
+    stability on the screen (default: the same)])."""
+    table = pd.DataFrame({name: (*row, row[2])[:5] for name, row in rows.items()},
+                         index=["landmarks_auc", "synthetic_auc", "stability_fig9_noise_all",
+                                "cost_vs_first_build", "stability_fig9_noise"]).T
+    return table
 
 
 def test_the_default_is_the_best_mean_auc_among_the_stable_affordable_readings():
@@ -41,6 +46,20 @@ def test_the_default_is_the_best_mean_auc_among_the_stable_affordable_readings()
     assert choose_default(summary, {"l2_minmax_k30": 4.0}) == "l2_standard_r0.08"
     assert passes_gates(summary, "l2_standard_r0.08", {})
     assert not passes_gates(summary, "l2_minmax_k30", {"l2_minmax_k30": 4.0})
+
+
+def test_the_rule_reads_every_mesh_and_the_finalists_are_near_the_gate():
+    summary = _summary({
+        "first_build": (0.70, 0.70, 0.30, 1.0),
+        # passes on the screen, misses on every mesh: not chosen
+        "l2_minmax_k30": (0.70, 0.70, 0.89, 1.2, 0.905),
+        # misses on the screen by less than the margin, passes on every mesh: chosen
+        "l2_minmax_r0.05": (0.60, 0.60, 0.91, 1.0, 0.885),
+        "l2": (0.80, 0.80, 0.80, 1.0),  # far below the gate: not a finalist
+        "l2_minmax_r0.08": (0.60, 0.60, 0.95, 3.0),  # too slow: not a finalist
+    })
+    assert choose_default(summary) == "l2_minmax_r0.05"
+    assert finalists(summary) == ["first_build", "l2_minmax_k30", "l2_minmax_r0.05"]
 
 
 def test_without_a_passing_reading_the_most_stable_affordable_one_is_the_default():
