@@ -112,40 +112,58 @@ def _quadric_rms(points, indptr, indices, centres, frames, coef):  # pragma: no 
 
 @numba.njit(cache=True, nogil=True)
 def _quadric_fits(points, indptr, indices, centres, frames):  # pragma: no cover - compiled
-    """Per neighbourhood, the least-squares ``(a, b, c, d, e)`` of the height-field fit."""
+    """Per neighbourhood, the least-squares ``(a, b, c, d, e)`` of the height-field fit.
+
+    The normal equations of the rows ``(x², xy, y², x, y)`` need only the
+    sums of the monomials ``x^p y^q`` (``p + q <= 4``) and of ``z x^p y^q``
+    (``p + q <= 2``), accumulated in scalars.
+    """
     m = indptr.shape[0] - 1
     coef = np.zeros((m, 5))
     normal_matrix = np.empty((5, 5))
     rhs = np.empty(5)
     factor = np.empty((5, 5))
-    row = np.empty(5)
     for i in range(m):
         if indptr[i + 1] - indptr[i] < 5:
             continue
-        normal_matrix[:, :] = 0.0
-        rhs[:] = 0.0
-        c = points[centres[i]]
-        f = frames[i]
+        ci = centres[i]
+        c0, c1, c2 = points[ci, 0], points[ci, 1], points[ci, 2]
+        n0, n1, n2 = frames[i, 0, 0], frames[i, 1, 0], frames[i, 2, 0]
+        t0, t1, t2 = frames[i, 0, 1], frames[i, 1, 1], frames[i, 2, 1]
+        u0, u1, u2 = frames[i, 0, 2], frames[i, 1, 2], frames[i, 2, 2]
+        x4 = x3y = x2y2 = xy3 = y4 = x3 = x2y = xy2 = y3 = x2 = xy = y2 = 0.0
+        zx2 = zxy = zy2 = zx = zy = 0.0
         for k in range(indptr[i], indptr[i + 1]):
-            p = points[indices[k]]
-            o0, o1, o2 = p[0] - c[0], p[1] - c[1], p[2] - c[2]
-            z = o0 * f[0, 0] + o1 * f[1, 0] + o2 * f[2, 0]
-            x = o0 * f[0, 1] + o1 * f[1, 1] + o2 * f[2, 1]
-            y = o0 * f[0, 2] + o1 * f[1, 2] + o2 * f[2, 2]
-            row[0] = x * x
-            row[1] = x * y
-            row[2] = y * y
-            row[3] = x
-            row[4] = y
-            for a in range(5):
-                rhs[a] += row[a] * z
-                for b in range(a, 5):
-                    normal_matrix[a, b] += row[a] * row[b]
-        trace = 0.0
+            j = indices[k]
+            o0, o1, o2 = points[j, 0] - c0, points[j, 1] - c1, points[j, 2] - c2
+            z = o0 * n0 + o1 * n1 + o2 * n2
+            x = o0 * t0 + o1 * t1 + o2 * t2
+            y = o0 * u0 + o1 * u1 + o2 * u2
+            xx, xy1, yy = x * x, x * y, y * y
+            x4 += xx * xx
+            x3y += xx * xy1
+            x2y2 += xx * yy
+            xy3 += xy1 * yy
+            y4 += yy * yy
+            x3 += xx * x
+            x2y += xx * y
+            xy2 += x * yy
+            y3 += yy * y
+            x2 += xx
+            xy += xy1
+            y2 += yy
+            zx2 += z * xx
+            zxy += z * xy1
+            zy2 += z * yy
+            zx += z * x
+            zy += z * y
+        upper = ((x4, x3y, x2y2, x3, x2y), (x3y, x2y2, xy3, x2y, xy2),
+                 (x2y2, xy3, y4, xy2, y3), (x3, x2y, xy2, x2, xy), (x2y, xy2, y3, xy, y2))
         for a in range(5):
-            trace += normal_matrix[a, a]
-            for b in range(a):
-                normal_matrix[a, b] = normal_matrix[b, a]
+            for b in range(5):
+                normal_matrix[a, b] = upper[a][b]
+        rhs[0], rhs[1], rhs[2], rhs[3], rhs[4] = zx2, zxy, zy2, zx, zy
+        trace = x4 + x2y2 + y4 + x2 + y2
         # a tiny ridge keeps degenerate (e.g. collinear) neighbourhoods solvable
         for a in range(5):
             normal_matrix[a, a] += 1e-12 * max(trace, 1e-300)
