@@ -9,11 +9,10 @@ references. For every configuration the study measures:
 * **scores**: AUC, NSS and LCC on the synthetic benchmark and on the
   landmark ground truth (dev half, even ids), through the ordinary runner
   (``reports/runs/scs_readings-*``, cached and resumable);
-* **stability**: per real mesh (every configuration on every
-  :data:`SCREEN_STEP`-th mesh, the first build and the chosen reading on all
-  of them), the Pearson and Spearman correlation
-  (:func:`metrics.stability.map_stability`) between the map of the clean
-  vertices and the map of the same vertices perturbed by Gaussian noise of
+* **stability**: on every real mesh, for every configuration, the Pearson
+  and Spearman correlation (:func:`metrics.stability.map_stability`)
+  between the map of the clean vertices and the map of the same vertices
+  perturbed by Gaussian noise of
   the paper's Fig. 9 (σ = 30 % of the mean nearest-neighbour distance,
   :func:`datasets.sampling.add_noise`) or by a jitter of σ = 1e-3 R per
   coordinate; no correspondence is needed, a vertex keeps its index;
@@ -22,11 +21,9 @@ references. For every configuration the study measures:
   (:func:`measure_speed`), and the 10^6-point cost of the candidates.
 
 The default rule (:func:`choose_default`): among the SCS readings whose
-median stability at Fig. 9 noise is at least 0.9 over every real mesh (the
-finalists, :func:`finalists`, within :data:`FINALIST_MARGIN` of the gate on
-the screen, are measured on all of them) and whose time on mesh 336 and on
-10^6 points is at most 1.5x the first build's, the best mean of the landmark
-and synthetic mean AUCs.
+median stability at Fig. 9 noise over the real meshes is at least 0.9 and
+whose time on mesh 336 and on 10^6 points is at most 1.5x the first
+build's, the best mean of the landmark and synthetic mean AUCs.
 
 Outputs in ``--out``: ``stability_per_model.csv`` (reused on a rerun: only
 missing rows are computed), ``landmarks_{auc,nss,lcc}_per_class.csv/.md``,
@@ -49,6 +46,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from joblib import Parallel, delayed
 
 from benchmarks.cache import MapCache
 from benchmarks.cs_vs_published import default_data_dir, parse_ids
@@ -90,16 +88,10 @@ READINGS: dict[str, dict[str, Any]] = {
     "l2_minmax_r0.08": _reading(atom_norm="l2", feature_scaling="minmax", radius=0.08),
 }
 REFERENCES: dict[str, tuple[str, dict[str, Any]]] = {"cs": ("cs", {}), "pw": ("pw", {})}
-# every configuration's stability is measured on every 4th mesh (the screen, ~95 meshes);
-# the first build and the chosen reading on all of them
-SCREEN_STEP = 4
 PERTURBATIONS = ("fig9_noise", "jitter_1e-3R")
 FIG9_NOISE = 0.3  # σ as a fraction of the mean nearest-neighbour distance
 JITTER = 1e-3  # σ as a fraction of the bounding radius R
 STABILITY_GATE = 0.9
-# readings within this of the gate on the screen are measured on every mesh before the rule
-# decides: about two standard errors of a median over ~95 meshes whose stabilities spread ~0.1
-FINALIST_MARGIN = 0.03
 COST_GATE = 1.5  # at most this times the first build's time, on mesh 336 and on 10^6 points
 DENSE_POINTS = 1_000_000
 SPEED_MESH = 336
@@ -157,21 +149,27 @@ def stability_rows(mesh: Path, model_id: int, configs: dict[str, tuple[str, dict
 
 
 def measure_stability(meshes: Path, ids: list[int], configs: dict[str, tuple[str, dict]],
-                      out: Path) -> pd.DataFrame:
-    """Per-model stability, appended to ``out`` model by model (a rerun resumes)."""
+                      out: Path, jobs: int = 1) -> pd.DataFrame:
+    """Per-model stability, appended to ``out`` model by model (a rerun resumes).
+
+    With ``jobs`` > 1 the models are computed in that many processes; this
+    process alone writes ``out``.
+    """
     table = pd.read_csv(out) if out.exists() else None
     done = (set() if table is None
             else set(zip(table["model_id"].astype(int), table["config"], strict=True)))
-    for count, model_id in enumerate(ids, 1):
-        todo = {name: c for name, c in configs.items() if (model_id, name) not in done}
-        path = meshes / f"{model_id}.off"
-        if not todo or not path.exists():
-            continue
-        rows = pd.DataFrame(stability_rows(path, model_id, todo), columns=STABILITY_COLUMNS)
+    todo = [(model_id, {name: c for name, c in configs.items() if (model_id, name) not in done})
+            for model_id in ids if (meshes / f"{model_id}.off").exists()]
+    todo = [(model_id, missing) for model_id, missing in todo if missing]
+    computed = Parallel(n_jobs=jobs, return_as="generator")(
+        delayed(stability_rows)(meshes / f"{model_id}.off", model_id, missing)
+        for model_id, missing in todo)
+    for count, ((model_id, _), rows) in enumerate(zip(todo, computed, strict=True), 1):
+        rows = pd.DataFrame(rows, columns=STABILITY_COLUMNS)
         table = rows if table is None else pd.concat([table, rows], ignore_index=True)
         with atomic_write(out) as handle:
             table.to_csv(handle, index=False)
-        print(f"stability: model {model_id} ({count}/{len(ids)})", file=sys.stderr, flush=True)
+        print(f"stability: model {model_id} ({count}/{len(todo)})", file=sys.stderr, flush=True)
     if table is None:
         return pd.DataFrame(columns=STABILITY_COLUMNS)
     return table[table["config"].isin(configs) & table["model_id"].isin(ids)]
@@ -258,9 +256,7 @@ def dense_cost(params: dict[str, Any], points: np.ndarray) -> float:
 def choose_default(summary: pd.DataFrame, dense: dict[str, float] | None = None) -> str:
     """The default reading (the rule of the study; see ``reports/scs_readings/README.md``).
 
-    1. Gates: median Pearson stability at Fig. 9 noise >= :data:`STABILITY_GATE`
-       (over every mesh measured for the reading: all of them for the finalists,
-       :func:`finalists`, the screen for the others);
+    1. Gates: median Pearson stability at Fig. 9 noise >= :data:`STABILITY_GATE`;
        time at most :data:`COST_GATE` x the first build's on mesh 336 and, where
        measured (``dense``), on 10^6 points (the performance bound a default must
        meet).
@@ -272,7 +268,7 @@ def choose_default(summary: pd.DataFrame, dense: dict[str, float] | None = None)
     Parameters
     ----------
     summary : DataFrame indexed by config, with columns ``landmarks_auc``,
-        ``synthetic_auc``, ``stability_fig9_noise_all`` and ``cost_vs_first_build``.
+        ``synthetic_auc``, ``stability_fig9_noise`` and ``cost_vs_first_build``.
     dense : dict, optional
         Cost at 10^6 points over the first build's, per reading measured.
 
@@ -287,27 +283,17 @@ def choose_default(summary: pd.DataFrame, dense: dict[str, float] | None = None)
         [dense.get(c, 0.0) <= COST_GATE for c in readings.index], index=readings.index)
     if not affordable.any():
         raise ValueError(f"no SCS reading is within {COST_GATE}x the first build's time")
-    stable = readings["stability_fig9_noise_all"] >= STABILITY_GATE
+    stable = readings["stability_fig9_noise"] >= STABILITY_GATE
     passing = readings[stable & affordable]
     if len(passing):
         return str(passing[["landmarks_auc", "synthetic_auc"]].mean(axis=1).idxmax())
-    return str(readings.loc[affordable, "stability_fig9_noise_all"].idxmax())
-
-
-def finalists(summary: pd.DataFrame) -> list[str]:
-    """The readings the rule may choose, to be measured on every mesh: the first build and
-    every reading within the mesh cost gate whose screen stability at Fig. 9 noise is
-    within :data:`FINALIST_MARGIN` of the gate."""
-    readings = summary.loc[[c for c in summary.index if c in READINGS]]
-    near = ((readings["stability_fig9_noise"] >= STABILITY_GATE - FINALIST_MARGIN)
-            & (readings["cost_vs_first_build"] <= COST_GATE))
-    return ["first_build", *[c for c in readings.index[near] if c != "first_build"]]
+    return str(readings.loc[affordable, "stability_fig9_noise"].idxmax())
 
 
 def passes_gates(summary: pd.DataFrame, config: str, dense: dict[str, float]) -> bool:
     """Whether ``config`` meets both gates of :func:`choose_default`."""
     row = summary.loc[config]
-    return bool(row["stability_fig9_noise_all"] >= STABILITY_GATE
+    return bool(row["stability_fig9_noise"] >= STABILITY_GATE
                 and row["cost_vs_first_build"] <= COST_GATE
                 and dense.get(config, 0.0) <= COST_GATE)
 
@@ -332,27 +318,20 @@ def select_default(summary: pd.DataFrame) -> tuple[str, dict[str, float]]:
 
 
 def summarise(scores: dict[str, pd.DataFrame], stability: pd.DataFrame,
-              speed: pd.DataFrame, screen: list[int]) -> pd.DataFrame:
-    """One row per configuration: mean scores per dataset, median stabilities, seconds.
-
-    ``stability_*`` columns are medians over the ``screen`` meshes (every
-    configuration has them); ``*_all`` over every mesh measured for that
-    configuration (all of them for the first build and the chosen reading).
-    """
+              speed: pd.DataFrame) -> pd.DataFrame:
+    """One row per configuration: mean scores per dataset, median stabilities over the
+    meshes, seconds."""
     columns: dict[str, pd.Series] = {}
     for dataset, results in scores.items():
         for metric in ("auc", "nss", "lcc"):
             rows = results[results["metric"] == metric]
             columns[f"{dataset}_{metric}"] = rows.groupby("config")["value"].mean()
-    on_screen = stability[stability["model_id"].isin(screen)]
-    for suffix, table in (("", on_screen), ("_all", stability)):
-        for perturbation in PERTURBATIONS:
-            for measure in ("pearson", "spearman"):
-                rows = table[table["perturbation"] == perturbation]
-                key = ("stability_" + perturbation + ("" if measure == "pearson" else "_spearman")
-                       + suffix)
-                columns[key] = rows.groupby("config")[f"stability_{measure}"].median()
-        columns["stability_models" + suffix] = table.groupby("config")["model_id"].nunique()
+    for perturbation in PERTURBATIONS:
+        for measure in ("pearson", "spearman"):
+            rows = stability[stability["perturbation"] == perturbation]
+            key = "stability_" + perturbation + ("" if measure == "pearson" else "_spearman")
+            columns[key] = rows.groupby("config")[f"stability_{measure}"].median()
+    columns["stability_models"] = stability.groupby("config")["model_id"].nunique()
     columns["seconds_mesh_336"] = speed.set_index("config")["seconds"]
     columns["cost_vs_first_build"] = speed.set_index("config")["ratio"]
     summary = pd.DataFrame(columns).reindex(list(configurations()))
@@ -361,17 +340,17 @@ def summarise(scores: dict[str, pd.DataFrame], stability: pd.DataFrame,
 
 
 def lambda_table(dataset_specs: dict[str, str], params: dict[str, Any], runs_dir: Path,
-                 jobs: int, meshes: Path, screen: list[int], stability_file: Path,
+                 jobs: int, meshes: Path, ids: list[int], stability_file: Path,
                  reuse: bool = False) -> pd.DataFrame:
     """Per λ of the paper's Fig. 5 (product fusion) under ``params``: mean AUC per
-    dataset and median stability at Fig. 9 noise on the ``screen`` meshes."""
+    dataset and median stability at Fig. 9 noise over the meshes ``ids``."""
     configs = {f"lam={lam}": ("scs", {**params, "lam": lam}) for lam in LAMS}
     table = {}
     for dataset, spec in dataset_specs.items():
         results = measure_scores(spec, configs, runs_dir / "lambda", jobs, reuse)
         table[f"{dataset}_auc"] = (results[results["metric"] == "auc"]
                                    .groupby("config")["value"].mean())
-    stability = measure_stability(meshes, screen, configs, stability_file)
+    stability = measure_stability(meshes, ids, configs, stability_file, jobs)
     noisy = stability[stability["perturbation"] == "fig9_noise"]
     table["stability_fig9_noise"] = noisy.groupby("config")["stability_pearson"].median()
     frame = pd.DataFrame(table).reindex(list(configs))
@@ -403,7 +382,7 @@ def write_outputs(out: Path, summary: pd.DataFrame, choice: str | None,
     brief = summary[[c for c in ("synthetic_auc", "synthetic_nss", "synthetic_lcc",
                                  "landmarks_auc", "landmarks_nss", "landmarks_lcc",
                                  "stability_fig9_noise", "stability_jitter_1e-3R",
-                                 "stability_fig9_noise_all", "seconds_mesh_336",
+                                 "seconds_mesh_336",
                                  "cost_vs_first_build", "cost_vs_first_build_1e6")
                   if c in summary]].copy()
     brief.index = [f"**{c}**" if c == choice else c for c in brief.index]
@@ -449,43 +428,24 @@ def main(argv: list[str] | None = None) -> int:
                                        reuse=args.part == "report")
                   for name, spec in datasets.items()}
     ids = [i for i in parse_ids(args.stability_ids) if (args.meshes / f"{i}.off").exists()]
-    screen = ids[::SCREEN_STEP]
     stability_file = args.out / "stability_per_model.csv"
     if args.part != "scores":
-        stability = measure_stability(args.meshes, screen, configs, stability_file)
-    if args.part == "stability":
-        # the first build on every mesh now; the chosen reading once the scores are in
-        measure_stability(args.meshes, ids, {"first_build": configs["first_build"]},
-                          stability_file)
+        stability = measure_stability(args.meshes, ids, configs, stability_file, args.jobs)
     if args.part in ("scores", "stability"):
         return 0
     speed = measure_speed(args.meshes / f"{SPEED_MESH}.off", configs)
     with atomic_write(args.out / "speed.csv") as handle:
         speed.to_csv(handle, index=False)
-    on_screen = summarise(scores, stability, speed, screen)
-
-    def on_every_mesh(names: list[str]) -> pd.DataFrame:
-        """The summary with ``names`` measured on every mesh ("_all" columns); the other
-        configurations keep their screen."""
-        full = {name: configs[name] for name in names}
-        table = pd.concat([stability, measure_stability(args.meshes, ids, full, stability_file)])
-        table = table.drop_duplicates(["model_id", "config", "perturbation"])
-        table = table[table["model_id"].isin(screen) | table["config"].isin(full)]
-        return summarise(scores, table, speed, screen)
-
-    chosen_from = finalists(on_screen)
-    summary = on_every_mesh(chosen_from)
+    summary = summarise(scores, stability, speed)
     try:
         choice, dense = select_default(summary)
     except ValueError as exc:
         print(f"scs_readings: {exc}", file=sys.stderr)
         choice, dense = None, {}
-    if choice and choice not in chosen_from:
-        summary = on_every_mesh([*chosen_from, choice])
     summary["cost_vs_first_build_1e6"] = pd.Series(dense)
     per_class = per_class_means(scores["landmarks"], list(configs))
     lambdas = (lambda_table(datasets, READINGS[choice], args.runs_dir, args.jobs, args.meshes,
-                            screen, args.out / "lambda_stability_per_model.csv",
+                            ids, args.out / "lambda_stability_per_model.csv",
                             reuse=args.part == "report")
                if choice else None)
     write_outputs(args.out, summary, choice, per_class, lambdas)

@@ -12,7 +12,6 @@ from benchmarks.scs_readings import (
     REFERENCES,
     choose_default,
     configurations,
-    finalists,
     measure_stability,
     passes_gates,
     perturbed,
@@ -24,13 +23,9 @@ from saliency.geometry import bounding_radius
 from tests.test_scs import bumpy_sphere
 
 
-def _summary(rows: dict[str, tuple[float, ...]]) -> pd.DataFrame:
-    """Rows of (landmarks AUC, synthetic AUC, stability on every mesh measured, cost[,
-    stability on the screen (default: the same)])."""
-    table = pd.DataFrame({name: (*row, row[2])[:5] for name, row in rows.items()},
-                         index=["landmarks_auc", "synthetic_auc", "stability_fig9_noise_all",
-                                "cost_vs_first_build", "stability_fig9_noise"]).T
-    return table
+def _summary(rows: dict[str, tuple[float, float, float, float]]) -> pd.DataFrame:
+    return pd.DataFrame(rows, index=["landmarks_auc", "synthetic_auc",
+                                     "stability_fig9_noise", "cost_vs_first_build"]).T
 
 
 def test_the_default_is_the_best_mean_auc_among_the_stable_affordable_readings():
@@ -46,20 +41,6 @@ def test_the_default_is_the_best_mean_auc_among_the_stable_affordable_readings()
     assert choose_default(summary, {"l2_minmax_k30": 4.0}) == "l2_standard_r0.08"
     assert passes_gates(summary, "l2_standard_r0.08", {})
     assert not passes_gates(summary, "l2_minmax_k30", {"l2_minmax_k30": 4.0})
-
-
-def test_the_rule_reads_every_mesh_and_the_finalists_are_near_the_gate():
-    summary = _summary({
-        "first_build": (0.70, 0.70, 0.30, 1.0),
-        # passes on the screen, misses on every mesh: not chosen
-        "l2_minmax_k30": (0.70, 0.70, 0.89, 1.2, 0.905),
-        # misses on the screen by less than the margin, passes on every mesh: chosen
-        "l2_minmax_r0.05": (0.60, 0.60, 0.91, 1.0, 0.885),
-        "l2": (0.80, 0.80, 0.80, 1.0),  # far below the gate: not a finalist
-        "l2_minmax_r0.08": (0.60, 0.60, 0.95, 3.0),  # too slow: not a finalist
-    })
-    assert choose_default(summary) == "l2_minmax_r0.05"
-    assert finalists(summary) == ["first_build", "l2_minmax_k30", "l2_minmax_r0.05"]
 
 
 def test_without_a_passing_reading_the_most_stable_affordable_one_is_the_default():
@@ -112,4 +93,7 @@ def test_stability_is_measured_once_per_model_and_config(tmp_path):
     before = out.read_text()
     measure_stability(tmp_path, [1], configs, out)
     assert out.read_text() == before
+    # two processes give the same rows
+    parallel = measure_stability(tmp_path, [1, 2], configs, tmp_path / "parallel.csv", jobs=2)
+    pd.testing.assert_frame_equal(parallel.reset_index(drop=True), table.reset_index(drop=True))
     assert set(REFERENCES) == {"cs", "pw"}
