@@ -10,7 +10,9 @@ slice bounds come from a dense table over all cells when the grid is small
 (at most 16 cells per point, or 2^23 cells), otherwise from a binary search in the sorted
 keys, so the memory stays O(N) however small the cells are. Ball members are
 written straight into a CSR ``indices`` array (two passes: count, then fill;
-one when the sizes are known).
+one when the sizes are known). :func:`floored_balls` finds the k-th
+neighbour and the ball of radius ``max(r, d_k)`` together, in one scan
+whose gathered distances serve both.
 """
 
 from __future__ import annotations
