@@ -48,7 +48,7 @@ import numpy as np
 import pandas as pd
 from joblib import Parallel, delayed
 
-from benchmarks.cache import MapCache
+from benchmarks.cache import MapCache, code_version
 from benchmarks.cs_vs_published import default_data_dir, parse_ids
 from benchmarks.runner import load_run, run_benchmark
 from benchmarks.specs import parse_spec
@@ -59,6 +59,7 @@ from datasets.sampling import add_noise
 from datasets.shrec07 import class_of_id
 from metrics.stability import map_stability
 from saliency import make_method
+from saliency.base import SaliencyMethod
 from saliency.geometry import bounding_radius
 
 FIRST_BUILD = {"radius_rule": "knn_floor", "radius": 0.02, "k_min": 8,
@@ -97,7 +98,7 @@ DENSE_POINTS = 1_000_000
 SPEED_MESH = 336
 LAMS = (0.1, 0.2, 0.4, 0.6, 0.8, 0.9)
 STABILITY_COLUMNS = ["model_id", "class", "config", "perturbation", "stability_pearson",
-                     "stability_spearman"]
+                     "stability_spearman", "code"]
 
 
 def configurations() -> dict[str, tuple[str, dict[str, Any]]]:
@@ -144,7 +145,8 @@ def stability_rows(mesh: Path, model_id: int, configs: dict[str, tuple[str, dict
         for name, moved in shaken.items():
             scores = map_stability(clean, make_method(method, **params).compute(moved))
             rows.append({"model_id": model_id, "class": class_of_id(model_id),
-                         "config": config, "perturbation": name, **scores})
+                         "config": config, "perturbation": name, **scores,
+                         "code": code_version(SaliencyMethod)})
     return rows
 
 
@@ -152,10 +154,15 @@ def measure_stability(meshes: Path, ids: list[int], configs: dict[str, tuple[str
                       out: Path, jobs: int = 1) -> pd.DataFrame:
     """Per-model stability, appended to ``out`` model by model (a rerun resumes).
 
-    With ``jobs`` > 1 the models are computed in that many processes; this
-    process alone writes ``out``.
+    Rows made by other code (their ``code``, :func:`benchmarks.cache.code_version`
+    of the method package, differs from the current one) are dropped and
+    computed again. With ``jobs`` > 1 the models are computed in that many
+    processes; this process alone writes ``out``.
     """
-    table = pd.read_csv(out) if out.exists() else None
+    table = pd.read_csv(out, dtype={"code": str}) if out.exists() else None
+    if table is not None:
+        table = table[table.get("code", pd.Series(index=table.index, dtype=str))
+                      == code_version(SaliencyMethod)]
     done = (set() if table is None
             else set(zip(table["model_id"].astype(int), table["config"], strict=True)))
     todo = [(model_id, {name: c for name, c in configs.items() if (model_id, name) not in done})

@@ -93,6 +93,11 @@ def test_stability_is_measured_once_per_model_and_config(tmp_path):
     before = out.read_text()
     measure_stability(tmp_path, [1], configs, out)
     assert out.read_text() == before
+    # rows of other code are computed again
+    stale = pd.read_csv(out).assign(code="0ld", stability_pearson=-1.0)
+    stale.to_csv(out, index=False)
+    again = measure_stability(tmp_path, [1], configs, out)
+    pd.testing.assert_frame_equal(again.reset_index(drop=True), table.reset_index(drop=True))
     # two processes give the same rows
     parallel = measure_stability(tmp_path, [1, 2], configs, tmp_path / "parallel.csv", jobs=2)
     pd.testing.assert_frame_equal(parallel.reset_index(drop=True), table.reset_index(drop=True))
