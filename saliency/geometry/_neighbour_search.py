@@ -340,6 +340,7 @@ def _floored_ball_scan(grid_points, order, keys, table, origin, dims, cell, quer
     fill = members.shape[0] > 0
     n_nearest = nearest.shape[1]
     closest = np.empty(n_nearest)
+    closest_index = np.empty(n_nearest, np.int64)
     # a query gathers at most every point
     gathered = np.empty(grid_points.shape[0])
     gathered_index = np.empty(grid_points.shape[0], np.int64)
@@ -393,24 +394,28 @@ def _floored_ball_scan(grid_points, order, keys, table, origin, dims, cell, quer
                 reach *= 1.5
         count = 0
         found = 0
-        nearest[q, :] = -1
         for g in range(n):
             dist = gathered[g]
             if dist > ball2:
                 continue
             count += 1
+            if n_nearest == 0:
+                continue
             j = order[gathered_index[g]]
-            if n_nearest == 0 or j == own[q] or (found == n_nearest and dist >= closest[-1]):
+            if j == own[q] or (found == n_nearest and dist >= closest[n_nearest - 1]):
                 continue
             # insertion into the sorted list of the closest so far (earlier members win ties)
             slot = found if found < n_nearest else n_nearest - 1
             while slot > 0 and closest[slot - 1] > dist:
                 closest[slot] = closest[slot - 1]
-                nearest[q, slot] = nearest[q, slot - 1]
+                closest_index[slot] = closest_index[slot - 1]
                 slot -= 1
             closest[slot] = dist
-            nearest[q, slot] = j
-            found = min(found + 1, n_nearest)
+            closest_index[slot] = j
+            if found < n_nearest:
+                found += 1
+        for slot in range(n_nearest):
+            nearest[q, slot] = closest_index[slot] if slot < found else -1
         if fill:
             if used + count > members.shape[0]:
                 return q, used
