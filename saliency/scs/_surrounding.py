@@ -9,10 +9,61 @@ centres ``q`` of the surrounding neighbourhoods whose descriptors form the
 dictionary of ``p_i``. Duplicates (two marks hitting the same ``q``) are
 kept once.
 
-The ray angles start at the principal tangent axis (largest PCA
-eigenvalue); since the set of angles
-``{kθ}`` with ``360/θ`` an even integer is symmetric under reflections, the
+**Where the rays start** **[choice]**: the paper does not say. Its
+construction suggests the principal tangent axis (largest PCA eigenvalue),
+which is the start used wherever the tangent covariance is anisotropic,
+``λ_max - λ_mid > DEGENERACY_TOLERANCE · (λ_max + λ_mid)``. The ray set
+``{kθ}`` with ``360/θ`` an even integer is symmetric under reflections, so the
 arbitrary signs of the PCA axes do not change the marks.
+
+On an isotropic neighbourhood (``λ_max = λ_mid``: the regular square and
+hexagonal lattices of CAD-like meshes) that axis is undefined and round-off
+picks it, turning the rays. There the start comes from the angular harmonics
+of the projected members: with ``z_j = u_j + i v_j`` the tangent offset of
+member ``j`` from ``p_i``, ``ψ_m = arg(Σ_j z_j^m) / m`` is defined modulo
+``360°/m``. (The principal axis itself is the ``m = 2`` harmonic of the
+centred offsets, defined modulo 180°, a multiple of θ; that is why its sign
+does not matter.) For every ``m`` dividing the ray count ``R = 360/θ``,
+``360°/m`` is a multiple of θ, so the ray set ``{ψ_m + kθ}`` is well
+defined, turns with the neighbourhood and ignores the axes' signs and
+handedness. The first harmonic of :func:`ray_harmonics` (``m = 12, 6, 4, 3,
+1`` for ``θ = 30°``) whose sum is not negligible,
+``|Σ z^m| > DEGENERACY_TOLERANCE · Σ |z|^m``, starts the rays. If none is
+(a neighbourhood symmetric under rotations of an order that does not divide
+``R``), the principal-axis start is kept: no direction is defined by the
+points, and nothing better exists. ``m = 2`` is not tried: on an isotropic
+neighbourhood of ``n`` members ``Σ z²`` is only ``(Σ z)² / n``.
+
+*Highest harmonic first*, not lowest: the rays are invariant under a turn by
+θ, so what has to be fixed is an angle modulo θ, which the ``m = R``
+harmonic measures directly; its error from a relative perturbation ``ε`` of
+the offsets is about ``ε / (m ρ_m)`` with ``ρ_m = |Σ z^m| / Σ |z|^m``. The low
+harmonics of a symmetric set are zero up to noise: on the isotropic
+neighbourhoods of the SHREC meshes 104-120 and 143-160 (SCS's default
+neighbourhoods, 11 122 of them), lowest-first would start 108 of them from
+``m = 1`` at ``ρ < 10⁻²`` (33 at ``ρ < 10⁻³``), a direction set by the
+rounding of the files' coordinates; ``m = 12`` has ``ρ ≥ 0.43`` on all of
+them (``m = 4`` first: ``ρ ≥ 0.17``).
+
+**Ties.** The lowest point index wins an exact tie for a mark. On the
+harmonic start, a member within ``DEGENERACY_TOLERANCE · (ring · r_i)²`` of
+the best squared distance ties with it (a lattice puts marks exactly
+half-way between neighbours; round-off must not decide that). The
+principal-axis start keeps exact ties only, so the paper's rays stay bit for
+bit where the axis is defined: there a tolerance would hand near-ties of
+irregular clouds to the index order, which in SCS is a cell order that turns
+with the cloud (measured: it broke the exact rotation invariance of the
+codes on a random cloud, and moved mesh 353's map to r = 0.984 under a
+``10⁻⁹ R`` jitter).
+
+``DEGENERACY_TOLERANCE = 1e-4`` is relative: a jitter of ``10⁻⁹ R`` moves
+the members by about ``10⁻⁷`` of the vertex spacing and the relative
+eigenvalue gap or harmonic sums by as much (measured: ≤ 10⁻⁷ on meshes 104
+and 143); real neighbourhoods of irregular meshes are anisotropic far above
+it (measured: ≥ 10⁻⁴ on meshes 1 and 336, ≥ 10⁻³ on all but 3 of their
+20 211 neighbourhoods). Neighbourhoods of regular meshes whose rounded
+coordinates leave a gap between the two (10⁻⁶ … 10⁻⁴ on mesh 104) are
+treated as isotropic, which they are up to that rounding.
 """
 
 from __future__ import annotations
@@ -23,6 +74,10 @@ import numba
 import numpy as np
 
 from saliency.geometry import Neighbourhoods
+
+DEGENERACY_TOLERANCE = 1e-4
+"""Relative gap under which two tangent eigenvalues, a harmonic sum and zero, or two squared
+distances to a mark count as equal (see the module docstring)."""
 
 
 def ray_count(theta: float) -> int:
@@ -36,6 +91,24 @@ def ray_count(theta: float) -> int:
     if not (isinstance(theta, Real) and np.isfinite(theta) and 0 < theta <= 180):
         raise ValueError(f"theta: expected an angle in (0, 180] degrees, got {theta}")
     return int(np.ceil(360.0 / theta - 1e-9))
+
+
+def ray_harmonics(theta: float) -> np.ndarray:
+    """Angular harmonics ``m`` that may start the rays of an isotropic neighbourhood.
+
+    The divisors ``m ≠ 2`` of the ray count ``R = 360/θ``, highest first
+    (``θ = 30`` gives 12, 6, 4, 3, 1; see the module docstring): for those,
+    ``360/m`` is a multiple of ``θ``, so the ray set ``{ψ + kθ}`` does not
+    depend on which of the ``m`` values of ``arg(Σ z^m)/m`` is taken.
+    ``m = 2`` is left out: on an
+    isotropic neighbourhood its sum is only ``(Σ z)² / n``. Empty when
+    ``360/θ`` is not an integer.
+    """
+    count = ray_count(theta)
+    if abs(count * theta - 360.0) > 1e-9 * 360.0:
+        return np.zeros(0, dtype=np.int64)
+    return np.array([m for m in range(count, 0, -1) if count % m == 0 and m != 2],
+                    dtype=np.int64)
 
 
 def surrounding_centres(
@@ -61,42 +134,80 @@ def surrounding_centres(
     -------
     (M, R) int64 array
         Point index of the nearest projected member for each of the
-        ``R = ray_count(theta)`` marks; -1 when a neighbourhood holds only
-        its centre.
+        ``R = ray_count(theta)`` marks, ray ``k`` at angle ``ψ_i + kθ`` from
+        the start direction ``ψ_i`` of the module docstring; -1 when a
+        neighbourhood holds only its centre.
+    """
+    return ray_starts_and_centres(points, hoods, frames, theta, ring)[1]
+
+
+def ray_starts_and_centres(
+    points: np.ndarray, hoods: Neighbourhoods, frames: np.ndarray, theta: float = 30.0,
+    ring: float = 1.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`surrounding_centres` with the start rule each neighbourhood took.
+
+    Parameters are those of :func:`surrounding_centres`.
+
+    Returns
+    -------
+    starts : (M,) int64 array
+        0: the principal tangent axis (anisotropic neighbourhood, the
+        paper's rule); ``m > 0``: the angular harmonic ``m`` (isotropic);
+        -1: isotropic with no usable harmonic (principal axis as in 0).
+    centres : (M, R) int64 array
+        As returned by :func:`surrounding_centres`.
     """
     if not (isinstance(ring, Real) and np.isfinite(ring) and ring > 0):
         raise ValueError(f"ring: expected a positive multiple of the radius, got {ring}")
     angles = np.deg2rad(theta) * np.arange(ray_count(theta))
     out = np.empty((len(hoods.radii), len(angles)), dtype=np.int64)
+    starts = np.empty(len(hoods.radii), dtype=np.int64)
     _nearest_to_marks(
         np.ascontiguousarray(points, dtype=np.float64), hoods.indptr, hoods.indices,
         hoods.centres, np.ascontiguousarray(frames, dtype=np.float64),
-        ring * hoods.radii, np.cos(angles), np.sin(angles), out,
+        ring * hoods.radii, np.cos(angles), np.sin(angles), ray_harmonics(theta),
+        DEGENERACY_TOLERANCE, out, starts,
     )
-    return out
+    return starts, out
 
 
 @numba.njit(cache=True, nogil=True)
 def _nearest_to_marks(points, indptr, indices, centres, frames, distances, cosines, sines,
-                      out):  # pragma: no cover - compiled
+                      harmonics, tolerance, out, starts):  # pragma: no cover - compiled
     n_rays = cosines.shape[0]
     best = np.empty(n_rays)
+    largest = 0
+    for i in range(indptr.shape[0] - 1):
+        largest = max(largest, indptr[i + 1] - indptr[i])
+    us = np.empty(largest)
+    vs = np.empty(largest)
     for i in range(indptr.shape[0] - 1):
         centre = centres[i]
         c = points[centre]
         f = frames[i]
+        members = indices[indptr[i] : indptr[i + 1]]
+        # the principal-axis rays, the members' tangent coordinates and their covariance
         for a in range(n_rays):
             best[a] = np.inf
             out[i, a] = -1
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            if j == centre:
-                continue
+        su = sv = suu = svv = suv = 0.0
+        for k in range(members.shape[0]):
+            j = members[k]
             o0 = points[j, 0] - c[0]
             o1 = points[j, 1] - c[1]
             o2 = points[j, 2] - c[2]
             u = o0 * f[0, 2] + o1 * f[1, 2] + o2 * f[2, 2]
             v = o0 * f[0, 1] + o1 * f[1, 1] + o2 * f[2, 1]
+            us[k] = u
+            vs[k] = v
+            su += u
+            sv += v
+            suu += u * u
+            svv += v * v
+            suv += u * v
+            if j == centre:
+                continue
             for a in range(n_rays):
                 du = u - distances[i] * cosines[a]
                 dv = v - distances[i] * sines[a]
@@ -104,6 +215,64 @@ def _nearest_to_marks(points, indptr, indices, centres, frames, distances, cosin
                 if d2 < best[a] or (d2 == best[a] and j < out[i, a]):
                     best[a] = d2
                     out[i, a] = j
+        n = members.shape[0]
+        cuu = suu / n - (su / n) ** 2
+        cvv = svv / n - (sv / n) ** 2
+        cuv = suv / n - (su / n) * (sv / n)
+        starts[i] = 0
+        if np.sqrt((cuu - cvv) ** 2 + 4.0 * cuv * cuv) > tolerance * (cuu + cvv):
+            continue  # λ_max - λ_mid: anisotropic, the principal axis is defined
+        starts[i], start = _harmonic_start(us[:n], vs[:n], harmonics, tolerance)
+        if starts[i] > 0:
+            _nearest_from(us[:n], vs[:n], members, centre, distances[i], cosines, sines, start,
+                          tolerance, best, out[i])
+
+
+@numba.njit(cache=True, nogil=True)
+def _harmonic_sum(us, vs, m):  # pragma: no cover - compiled
+    """``Σ z^m`` and ``Σ |z|^m`` with ``z = u + iv``."""
+    total = 0j
+    scale = 0.0
+    for k in range(us.shape[0]):
+        power = 1.0 + 0j
+        for _ in range(m):
+            power *= complex(us[k], vs[k])
+        total += power
+        scale += abs(power)
+    return total, scale
+
+
+@numba.njit(cache=True, nogil=True)
+def _harmonic_start(us, vs, harmonics, tolerance):  # pragma: no cover - compiled
+    """The first harmonic ``m`` whose sum is not negligible and ``ψ = arg(Σ z^m) / m``
+    (radians from the u axis); ``(-1, 0.0)`` if none."""
+    for m in harmonics:
+        total, scale = _harmonic_sum(us, vs, m)
+        if abs(total) > tolerance * scale:
+            return m, np.arctan2(total.imag, total.real) / m
+    return -1, 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def _nearest_from(us, vs, members, centre, distance, cosines, sines, start, tolerance, best,
+                  out):  # pragma: no cover - compiled
+    """Nearest member to each mark at ``start + kθ``; ties to ``tolerance · distance²`` go to
+    the lowest index."""
+    n_rays = cosines.shape[0]
+    mark_u = distance * (np.cos(start) * cosines - np.sin(start) * sines)
+    mark_v = distance * (np.sin(start) * cosines + np.cos(start) * sines)
+    for a in range(n_rays):
+        best[a] = np.inf
+        for k in range(members.shape[0]):
+            if members[k] != centre:
+                best[a] = min(best[a], (us[k] - mark_u[a]) ** 2 + (vs[k] - mark_v[a]) ** 2)
+        out[a] = -1
+        for k in range(members.shape[0]):
+            j = members[k]
+            gap = (us[k] - mark_u[a]) ** 2 + (vs[k] - mark_v[a]) ** 2
+            if j != centre and gap <= best[a] + tolerance * distance * distance and (
+                    out[a] < 0 or j < out[a]):
+                out[a] = j
 
 
 def unique_atoms(
