@@ -351,6 +351,7 @@ def _floored_ball_scan(grid_points, order, keys, table, origin, dims, cell, quer
     for q in range(first_query, queries.shape[0]):
         # queries in cell order have similar answers: start just above the last one
         reach = max(1.1 * previous, radius * slack)
+        q0, q1, q2 = queries[q, 0], queries[q, 1], queries[q, 2]
         settled = False
         while True:
             whole_grid = True
@@ -366,9 +367,9 @@ def _floored_ball_scan(grid_points, order, keys, table, origin, dims, cell, quer
                     first = _first_point(keys, table, base + lo[2])
                     last = _first_point(keys, table, base + hi[2] + 1)
                     for m in range(first, last):
-                        dx = grid_points[m, 0] - queries[q, 0]
-                        dy = grid_points[m, 1] - queries[q, 1]
-                        dz = grid_points[m, 2] - queries[q, 2]
+                        dx = grid_points[m, 0] - q0
+                        dy = grid_points[m, 1] - q1
+                        dz = grid_points[m, 2] - q2
                         dist = dx * dx + dy * dy + dz * dz
                         if dist > reach2:
                             continue

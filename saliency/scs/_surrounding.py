@@ -182,23 +182,29 @@ def _nearest_to_marks(points, indptr, indices, centres, frames, distances, cosin
         largest = max(largest, indptr[i + 1] - indptr[i])
     us = np.empty(largest)
     vs = np.empty(largest)
+    mark_u = np.empty(n_rays)
+    mark_v = np.empty(n_rays)
     for i in range(indptr.shape[0] - 1):
         centre = centres[i]
-        c = points[centre]
-        f = frames[i]
-        members = indices[indptr[i] : indptr[i + 1]]
+        c0, c1, c2 = points[centre, 0], points[centre, 1], points[centre, 2]
+        # principal tangent axis (u) and the other tangent (v)
+        fu0, fu1, fu2 = frames[i, 0, 2], frames[i, 1, 2], frames[i, 2, 2]
+        fv0, fv1, fv2 = frames[i, 0, 1], frames[i, 1, 1], frames[i, 2, 1]
+        first, n = indptr[i], indptr[i + 1] - indptr[i]
         # the principal-axis rays, the members' tangent coordinates and their covariance
         for a in range(n_rays):
             best[a] = np.inf
             out[i, a] = -1
+            mark_u[a] = distances[i] * cosines[a]
+            mark_v[a] = distances[i] * sines[a]
         su = sv = suu = svv = suv = 0.0
-        for k in range(members.shape[0]):
-            j = members[k]
-            o0 = points[j, 0] - c[0]
-            o1 = points[j, 1] - c[1]
-            o2 = points[j, 2] - c[2]
-            u = o0 * f[0, 2] + o1 * f[1, 2] + o2 * f[2, 2]
-            v = o0 * f[0, 1] + o1 * f[1, 1] + o2 * f[2, 1]
+        for k in range(n):
+            j = indices[first + k]
+            o0 = points[j, 0] - c0
+            o1 = points[j, 1] - c1
+            o2 = points[j, 2] - c2
+            u = o0 * fu0 + o1 * fu1 + o2 * fu2
+            v = o0 * fv0 + o1 * fv1 + o2 * fv2
             us[k] = u
             vs[k] = v
             su += u
@@ -209,13 +215,12 @@ def _nearest_to_marks(points, indptr, indices, centres, frames, distances, cosin
             if j == centre:
                 continue
             for a in range(n_rays):
-                du = u - distances[i] * cosines[a]
-                dv = v - distances[i] * sines[a]
+                du = u - mark_u[a]
+                dv = v - mark_v[a]
                 d2 = du * du + dv * dv
                 if d2 < best[a] or (d2 == best[a] and j < out[i, a]):
                     best[a] = d2
                     out[i, a] = j
-        n = members.shape[0]
         cuu = suu / n - (su / n) ** 2
         cvv = svv / n - (sv / n) ** 2
         cuv = suv / n - (su / n) * (sv / n)
@@ -224,8 +229,8 @@ def _nearest_to_marks(points, indptr, indices, centres, frames, distances, cosin
             continue  # λ_max - λ_mid: anisotropic, the principal axis is defined
         starts[i], start = _harmonic_start(us[:n], vs[:n], harmonics, tolerance)
         if starts[i] > 0:
-            _nearest_from(us[:n], vs[:n], members, centre, distances[i], cosines, sines, start,
-                          tolerance, best, out[i])
+            _nearest_from(us[:n], vs[:n], indices[first : first + n], centre, distances[i],
+                          cosines, sines, start, tolerance, best, out[i])
 
 
 @numba.njit(cache=True, nogil=True)
