@@ -267,10 +267,15 @@ def choose_default(summary: pd.DataFrame, dense: dict[str, float] | None = None)
        time at most :data:`COST_GATE` x the first build's on mesh 336 and, where
        measured (``dense``), on 10^6 points (the performance bound a default must
        meet).
-    2. Among the readings that pass, the best mean of the landmark and synthetic
-       mean AUCs.
-    3. If none passes, the target is missed (the caller reports it) and the
-       default is the most stable reading within the cost gates.
+    2. Among the readings that pass both, the best mean of the landmark and
+       synthetic mean AUCs.
+    3. If none passes both, the stability target comes first: the cheapest of
+       the stable readings (its largest measured cost ratio), and the cost
+       bound is missed (the caller reports it). A reading is not given up
+       for speed at the price of the issue's target; how far it is over the
+       bound is an engineering gap, reported.
+    4. If no reading is stable, the target is missed and the default is the
+       most stable reading within the cost gates.
 
     Parameters
     ----------
@@ -282,18 +287,23 @@ def choose_default(summary: pd.DataFrame, dense: dict[str, float] | None = None)
     Raises
     ------
     ValueError
-        No SCS reading is within the cost gates.
+        No SCS reading is stable, and none is within the cost gates.
     """
     readings = summary.loc[[c for c in summary.index if c in READINGS]]
     dense = dense or {}
     affordable = (readings["cost_vs_first_build"] <= COST_GATE) & pd.Series(
         [dense.get(c, 0.0) <= COST_GATE for c in readings.index], index=readings.index)
-    if not affordable.any():
-        raise ValueError(f"no SCS reading is within {COST_GATE}x the first build's time")
+    if not affordable.any() and not (readings["stability_fig9_noise"] >= STABILITY_GATE).any():
+        raise ValueError(f"no SCS reading is stable or within {COST_GATE}x the first build's "
+                         "time")
     stable = readings["stability_fig9_noise"] >= STABILITY_GATE
     passing = readings[stable & affordable]
     if len(passing):
         return str(passing[["landmarks_auc", "synthetic_auc"]].mean(axis=1).idxmax())
+    if stable.any():
+        cost = pd.Series([max(readings.loc[c, "cost_vs_first_build"], dense.get(c, 0.0))
+                          for c in readings.index], index=readings.index)
+        return str(cost[stable].idxmin())
     return str(readings.loc[affordable, "stability_fig9_noise"].idxmax())
 
 
@@ -457,8 +467,15 @@ def main(argv: list[str] | None = None) -> int:
                if choice else None)
     write_outputs(args.out, summary, choice, per_class, lambdas)
     print(markdown_table(summary))
-    met = choice is not None and passes_gates(summary, choice, dense)
-    print(f"chosen reading: {choice} ({'meets' if met else 'misses'} the stability target)")
+    if choice is not None:
+        row = summary.loc[choice]
+        stable = row["stability_fig9_noise"] >= STABILITY_GATE
+        print(f"chosen reading: {choice}; stability {row['stability_fig9_noise']:.4f} "
+              f"({'meets' if stable else 'misses'} the target {STABILITY_GATE}); cost "
+              f"{row['cost_vs_first_build']:.2f}x on mesh {SPEED_MESH}, "
+              f"{dense.get(choice, 1.0):.2f}x at {DENSE_POINTS} points "
+              f"({'within' if passes_gates(summary, choice, dense) or not stable else 'over'} "
+              f"the bound {COST_GATE}x)")
     return 0
 
 

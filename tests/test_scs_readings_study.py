@@ -43,13 +43,25 @@ def test_the_default_is_the_best_mean_auc_among_the_stable_affordable_readings()
     assert not passes_gates(summary, "l2_minmax_k30", {"l2_minmax_k30": 4.0})
 
 
-def test_without_a_passing_reading_the_most_stable_affordable_one_is_the_default():
+def test_without_a_passing_reading_the_cheapest_stable_one_is_the_default():
+    summary = _summary({
+        "l2": (0.80, 0.80, 0.50, 1.0),  # fast and accurate, but unstable: the target comes first
+        "l2_minmax_k30": (0.60, 0.60, 0.91, 1.54),  # just over the cost bound
+        "l2_minmax_r0.08": (0.70, 0.70, 0.95, 2.2),
+    })
+    assert choose_default(summary) == "l2_minmax_k30"
+    assert not passes_gates(summary, "l2_minmax_k30", {})
+    # the 10^6-point cost counts once measured
+    assert choose_default(summary, {"l2_minmax_k30": 4.0}) == "l2_minmax_r0.08"
+
+
+def test_without_a_stable_reading_the_most_stable_affordable_one_is_the_default():
     summary = _summary({"first_build": (0.7, 0.7, 0.3, 1.0), "l2": (0.5, 0.5, 0.4, 1.0),
-                        "l2_minmax_r0.08": (0.5, 0.5, 0.95, 3.0)})
+                        "l2_minmax_r0.08": (0.5, 0.5, 0.85, 3.0)})
     assert choose_default(summary) == "l2"
     assert not passes_gates(summary, "l2", {})
-    with pytest.raises(ValueError, match="no SCS reading is within"):
-        choose_default(_summary({"l2": (0.5, 0.5, 0.95, 3.0)}))
+    with pytest.raises(ValueError, match="no SCS reading is stable"):
+        choose_default(_summary({"l2": (0.5, 0.5, 0.5, 3.0)}))
 
 
 def test_every_reading_spells_out_the_study_parameters_and_parses():
