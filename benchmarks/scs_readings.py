@@ -470,12 +470,12 @@ def main(argv: list[str] | None = None) -> int:
     if choice is not None:
         row = summary.loc[choice]
         stable = row["stability_fig9_noise"] >= STABILITY_GATE
+        within = max(row["cost_vs_first_build"], dense.get(choice, 0.0)) <= COST_GATE
         print(f"chosen reading: {choice}; stability {row['stability_fig9_noise']:.4f} "
               f"({'meets' if stable else 'misses'} the target {STABILITY_GATE}); cost "
-              f"{row['cost_vs_first_build']:.2f}x on mesh {SPEED_MESH}, "
-              f"{dense.get(choice, 1.0):.2f}x at {DENSE_POINTS} points "
-              f"({'within' if passes_gates(summary, choice, dense) or not stable else 'over'} "
-              f"the bound {COST_GATE}x)")
+              f"{row['cost_vs_first_build']:.3f}x on mesh {SPEED_MESH}, "
+              f"{dense.get(choice, float('nan')):.2f}x at {DENSE_POINTS} points "
+              f"({'within' if within else 'over'} the bound {COST_GATE}x)")
     return 0
 
 
