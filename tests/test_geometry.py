@@ -22,6 +22,7 @@ from saliency.geometry import (
     radius_neighbourhoods,
     validate_points,
 )
+from saliency.geometry._neighbour_search import _cell_bounds
 from tests.conftest import fibonacci_sphere
 
 
@@ -104,6 +105,38 @@ def test_floored_balls_match_a_tree(cloud, k, radius):
         5 * len(cloud))
     with pytest.raises(ValueError, match="k="):
         floored_balls(build_grid(cloud, 0.05), cloud, 0, radius)
+
+
+def test_queries_beside_the_grid_scan_no_cell_outside_it(cloud):
+    """A query beyond the grid on one axis only (its cube lies beside the grid) finds the
+    same neighbours as a tree; its empty cell range must not read past the cell table."""
+    grid = build_grid(cloud, 0.05)
+    assert len(grid.table) > 0  # the dense table, where a key past the end was read
+    tree = cKDTree(cloud)
+    beside = cloud[:40].copy()
+    beside[:, 2] += 50.0  # far along z, inside the grid's x-y extent
+    kth, indptr, indices, _ = floored_balls(grid, beside, 5, 49.9)
+    assert np.allclose(kth, tree.query(beside, k=5)[0][:, -1])
+    for i in range(len(beside)):
+        expected = sorted(tree.query_ball_point(beside[i], max(49.9, kth[i])))
+        assert sorted(indices[indptr[i] : indptr[i + 1]].tolist()) == expected
+    radii = np.full(len(beside), 0.5)  # balls that reach no point
+    assert np.array_equal(ball_counts(grid, beside, radii), np.zeros(len(beside)))
+    # the reads themselves: the empty z range keeps its cell keys within the table
+    lo, hi = np.empty(3, np.int64), np.empty(3, np.int64)
+    _cell_bounds(beside[0], 0.5, grid.origin, grid.dims, grid.cell, lo, hi)
+    assert lo[2] > hi[2] and lo[2] <= grid.dims[2] and hi[2] >= -1
+
+
+def test_floored_balls_reject_bad_arguments(cloud):
+    grid = build_grid(cloud, 0.05)
+    for kwargs, message in (({"radius": -1.0}, "radius"), ({"radius": np.nan}, "radius"),
+                            ({"slack": 0.5}, "slack"), ({"nearest": -1}, "nearest"),
+                            ({"own": np.arange(3)}, "own")):
+        arguments = {"radius": 0.1, **kwargs}
+        radius = arguments.pop("radius")
+        with pytest.raises(ValueError, match=message):
+            floored_balls(grid, cloud, 5, radius, **arguments)
 
 
 def test_grid_rejects_bad_cell(cloud):

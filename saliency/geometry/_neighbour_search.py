@@ -119,10 +119,17 @@ def _first_point(keys, table, key):  # pragma: no cover - compiled
 
 @numba.njit(cache=True, nogil=True)
 def _cell_bounds(query, reach, origin, dims, cell, lo, hi):  # pragma: no cover - compiled
-    """Cells overlapped by the cube of half-side ``reach`` around ``query``, clipped."""
+    """Cells overlapped by the cube of half-side ``reach`` around ``query``, clipped.
+
+    A cube beside the grid gives ``lo > hi`` on that axis, clipped to
+    ``lo <= dims`` and ``hi >= -1``: an empty range whose cell keys stay
+    inside the cell table.
+    """
     for a in range(3):
-        lo[a] = max(np.int64(np.floor((query[a] - reach - origin[a]) / cell)), 0)
-        hi[a] = min(np.int64(np.floor((query[a] + reach - origin[a]) / cell)), dims[a] - 1)
+        low = max(np.int64(np.floor((query[a] - reach - origin[a]) / cell)), 0)
+        high = min(np.int64(np.floor((query[a] + reach - origin[a]) / cell)), dims[a] - 1)
+        lo[a] = min(low, dims[a])
+        hi[a] = max(high, -1)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -217,55 +224,6 @@ def ball_members(
 
 
 @numba.njit(cache=True, nogil=True)
-def _kth_scan(grid_points, keys, table, origin, dims, cell, queries, k,
-              out):  # pragma: no cover - compiled
-    """Distance to the k-th nearest grid point, scanning ever larger cubes of cells.
-
-    The ``k`` smallest squared distances so far are kept in a max-heap.
-    """
-    best = np.empty(k)
-    lo = np.empty(3, np.int64)
-    hi = np.empty(3, np.int64)
-    previous = cell
-    for q in range(queries.shape[0]):
-        # queries in cell order have similar answers: start just above the last one
-        reach = 1.25 * previous
-        whole_grid = False
-        while True:
-            if not whole_grid:
-                _cell_bounds(queries[q], reach, origin, dims, cell, lo, hi)
-            reach2 = np.inf if whole_grid else reach * reach
-            found = 0
-            for cx in range(lo[0], hi[0] + 1):
-                for cy in range(lo[1], hi[1] + 1):
-                    base = (cx * dims[1] + cy) * dims[2]
-                    first = _first_point(keys, table, base + lo[2])
-                    last = _first_point(keys, table, base + hi[2] + 1)
-                    for m in range(first, last):
-                        dx = grid_points[m, 0] - queries[q, 0]
-                        dy = grid_points[m, 1] - queries[q, 1]
-                        dz = grid_points[m, 2] - queries[q, 2]
-                        dist = dx * dx + dy * dy + dz * dz
-                        # beyond ``reach`` a point cannot settle the answer at this size
-                        if dist > reach2 or (found == k and dist >= best[0]):
-                            continue
-                        if found < k:
-                            _heap_push(best, found, dist)
-                            found += 1
-                        else:
-                            _heap_replace_top(best, k, dist)
-            # the scanned cube holds every point within ``reach`` of the query
-            if found == k or whole_grid:
-                break
-            whole_grid = True
-            for a in range(3):
-                whole_grid = whole_grid and lo[a] == 0 and hi[a] == dims[a] - 1
-            reach *= 1.5
-        out[q] = np.sqrt(best[0])
-        previous = max(out[q], 1e-3 * cell)
-
-
-@numba.njit(cache=True, nogil=True)
 def _heap_push(heap, size, value):  # pragma: no cover - compiled
     """Add ``value`` to the max-heap ``heap[:size]`` (its largest value at index 0)."""
     child = size
@@ -312,13 +270,8 @@ def kth_neighbour_distances(grid: PointGrid, queries: np.ndarray, k: int) -> np.
     -------
     (Q,) float64 array, point units.
     """
-    if not 1 <= k <= len(grid.order):
-        raise ValueError(f"k={k}: expected 1 <= k <= {len(grid.order)} (the number of points)")
-    queries = np.ascontiguousarray(queries, dtype=np.float64)
-    out = np.empty(len(queries))
-    _kth_scan(grid.points, grid.keys, grid.table, grid.origin, grid.dims, grid.cell,
-              queries, k, out)
-    return out
+    # the scan of :func:`floored_balls` with no floor and no members
+    return floored_balls(grid, queries, k, 0.0, members=False)[0]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -474,7 +427,16 @@ def floored_balls(
     """
     if not 1 <= k <= len(grid.order):
         raise ValueError(f"k={k}: expected 1 <= k <= {len(grid.order)} (the number of points)")
+    if not (np.isfinite(radius) and radius >= 0):
+        raise ValueError(f"radius: expected a distance >= 0, got {radius}")
+    if not (np.isfinite(slack) and slack >= 1):
+        raise ValueError(f"slack: expected a relative enlargement >= 1, got {slack}")
+    if nearest < 0:
+        raise ValueError(f"nearest: expected a count >= 0, got {nearest}")
     queries = np.ascontiguousarray(queries, dtype=np.float64)
+    if own is not None and np.shape(own) != (len(queries),):
+        raise ValueError(f"own: expected one index per query ({len(queries)}), "
+                         f"got shape {np.shape(own)}")
     kth = np.empty(len(queries))
     sizes = np.empty(len(queries), dtype=np.int64)
     own = np.full(len(queries), -1, dtype=np.int64) if own is None else np.ascontiguousarray(
