@@ -22,7 +22,7 @@ from saliency.geometry import (
     radius_neighbourhoods,
     validate_points,
 )
-from saliency.geometry._neighbour_search import _cell_bounds
+from saliency.geometry._neighbour_search import _cell_bounds, _kth_smallest
 from tests.conftest import fibonacci_sphere
 
 
@@ -73,6 +73,16 @@ def test_kth_neighbour_distances_match_a_tree(cloud, cell):
                        np.linalg.norm(few - query, axis=1).max())
     with pytest.raises(ValueError, match="k="):
         kth_neighbour_distances(grid, cloud, 0)
+
+
+def test_kth_smallest_takes_either_heap_and_keeps_ties():
+    """Both branches (k smallest, or n - k + 1 largest) give the exact order statistic."""
+    rng = np.random.default_rng(5)
+    for values in (rng.random(40), rng.integers(0, 3, 40).astype(float), np.ones(40)):
+        for n in (1, 2, 17, 40):
+            for k in range(1, n + 1):
+                work = np.empty(k)
+                assert _kth_smallest(values, n, k, work) == np.sort(values[:n])[k - 1]
 
 
 @pytest.mark.parametrize(("k", "radius"), [(9, 0.01), (31, 0.01), (9, 0.6)])

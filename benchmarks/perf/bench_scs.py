@@ -1,6 +1,8 @@
 """Speed (and memory) of SCS, the paper's method.
 
-Targets on this 2-core machine, single process: SHREC 2007 mesh 336 (15,505
+Targets on this 2-core machine, single process (its row-wise kernels in
+``NUMBA_NUM_THREADS`` threads, every CPU by default: set
+``NUMBA_NUM_THREADS=1`` for one core): SHREC 2007 mesh 336 (15,505
 vertices) in <= 0.3 s (the paper reports 81.7 s); 10^6 points in <= 60 s with
 peak memory <= 4 GB; the default batched solver >= 10x faster end to end than
 the SPAMS per-neighbourhood backend on mesh 336; the defaults chosen by the

@@ -14,6 +14,7 @@ method. The functions below are its kernels, usable on their own.
   Gaussian-weighted averages, vertex-clustering simplification);
 * ``_areas``: triangle, vertex and total areas, and the point-cloud estimate;
 * ``_small_linalg``: tiny dense algebra inside numba kernels;
+* ``_row_blocks``: row-wise kernels over blocks of rows in threads;
 * ``_shape``: :class:`ShapeGeometry`.
 """
 
@@ -81,6 +82,13 @@ from saliency.geometry._points import (
     validate_faces,
     validate_points,
 )
+from saliency.geometry._row_blocks import (
+    kernel_threads,
+    over_row_blocks,
+    row_blocks,
+    stable_argsort,
+    stacked_over_row_blocks,
+)
 from saliency.geometry._shape import ShapeGeometry
 from saliency.geometry._small_linalg import cholesky_solve, symmetric_eigen_3x3
 
@@ -116,6 +124,7 @@ __all__ = [
     "fpfh",
     "gaussian_weighted_average",
     "in_cell_order",
+    "kernel_threads",
     "knn_neighbourhoods",
     "kth_neighbour_distances",
     "mean_curvature",
@@ -125,13 +134,17 @@ __all__ = [
     "normalise_scale",
     "normalise_subhistograms",
     "orient_normals",
+    "over_row_blocks",
     "pair_features",
     "pca_frames",
     "quadric_coefficients",
     "quadric_curvatures",
     "quadric_residuals",
     "radius_neighbourhoods",
+    "row_blocks",
     "spfh",
+    "stable_argsort",
+    "stacked_over_row_blocks",
     "surface_area",
     "symmetric_eigen_3x3",
     "triangle_areas",

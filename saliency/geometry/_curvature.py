@@ -6,6 +6,7 @@ import numba
 import numpy as np
 
 from saliency.geometry._neighbourhoods import Neighbourhoods
+from saliency.geometry._row_blocks import stacked_over_row_blocks
 from saliency.geometry._small_linalg import cholesky_solve
 
 
@@ -57,10 +58,11 @@ def quadric_coefficients(
     -------
     (M, 5) float64 array
     """
-    return _quadric_fits(
-        np.ascontiguousarray(points, dtype=np.float64), hoods.indptr, hoods.indices,
-        hoods.centres, np.ascontiguousarray(frames, dtype=np.float64),
-    )
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    frames = np.ascontiguousarray(frames, dtype=np.float64)
+    return stacked_over_row_blocks(len(hoods.radii), lambda start, stop: _quadric_fits(
+        points, hoods.indptr[start:stop + 1], hoods.indices, hoods.centres[start:stop],
+        frames[start:stop]))
 
 
 def quadric_residuals(
@@ -79,11 +81,12 @@ def quadric_residuals(
     -------
     (M,) float64 array, point units: ``sqrt(mean_j (z_j - q(x_j, y_j))²)``.
     """
-    return _quadric_rms(
-        np.ascontiguousarray(points, dtype=np.float64), hoods.indptr, hoods.indices,
-        hoods.centres, np.ascontiguousarray(frames, dtype=np.float64),
-        np.ascontiguousarray(coefficients, dtype=np.float64),
-    )
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    frames = np.ascontiguousarray(frames, dtype=np.float64)
+    coefficients = np.ascontiguousarray(coefficients, dtype=np.float64)
+    return stacked_over_row_blocks(len(hoods.radii), lambda start, stop: _quadric_rms(
+        points, hoods.indptr[start:stop + 1], hoods.indices, hoods.centres[start:stop],
+        frames[start:stop], coefficients[start:stop]))
 
 
 @numba.njit(cache=True, nogil=True)

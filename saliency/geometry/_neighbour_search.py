@@ -22,6 +22,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from saliency.geometry._row_blocks import over_row_blocks
+
 # a dense cell table is used while it has at most this many entries per point
 # (or fewer than _DENSE_CELLS_ANYWAY entries, 64 MB)
 _DENSE_CELLS_PER_POINT = 16
@@ -253,6 +255,33 @@ def _heap_replace_top(heap, size, value):  # pragma: no cover - compiled
     heap[parent] = value
 
 
+@numba.njit(cache=True, nogil=True)
+def _kth_smallest(values, n, k, work):  # pragma: no cover - compiled
+    """The ``k``-th smallest of ``values[:n]`` (``1 <= k <= n``).
+
+    A heap of the ``k`` smallest, or, when fewer values lie above the k-th
+    (a search reach just above the k-th neighbour gathers ~1.2 k points),
+    of the ``n - k + 1`` largest: the smaller heap does less work. ``work``
+    holds at least ``min(k, n - k + 1)`` values.
+    """
+    top = n - k + 1
+    if top <= k:
+        # the top-th largest is the k-th smallest; a max-heap of negated values keeps the
+        # top largest
+        for g in range(top):
+            _heap_push(work, g, -values[g])
+        for g in range(top, n):
+            if -values[g] < work[0]:
+                _heap_replace_top(work, top, -values[g])
+        return -work[0]
+    for g in range(k):
+        _heap_push(work, g, values[g])
+    for g in range(k, n):
+        if values[g] < work[0]:
+            _heap_replace_top(work, k, values[g])
+    return work[0]
+
+
 def kth_neighbour_distances(grid: PointGrid, queries: np.ndarray, k: int) -> np.ndarray:
     """Distance from each query to its ``k``-th nearest grid point.
 
@@ -281,10 +310,10 @@ def _floored_ball_scan(grid_points, order, keys, table, origin, dims, cell, quer
     """Balls of radius ``max(radius, k-th neighbour distance) * slack``, one scan per query.
 
     The points within a search reach are gathered with their squared
-    distances, the ``k`` smallest in a max-heap; once there are ``k`` the
-    heap's top is the exact k-th neighbour distance, and the ball is the
-    gathered points within its radius (the reach is widened first if the
-    ball pokes out of it). Fills ``kth``, ``sizes`` and the nearest members
+    distances; once there are at least ``k``, the k-th smallest of them is
+    the exact k-th neighbour distance (:func:`_kth_smallest`), and the ball
+    is the gathered points within its radius (the reach is widened first if
+    the ball pokes out of it). Fills ``kth``, ``sizes`` and the nearest members
     (point ``own[q]`` excluded; ``nearest`` may have 0 columns) from
     ``first_query`` on and, unless ``members`` is empty, appends the members
     at ``members[used:]``; stops before a query whose members do not fit.
@@ -313,7 +342,6 @@ def _floored_ball_scan(grid_points, order, keys, table, origin, dims, cell, quer
                 whole_grid = whole_grid and lo[a] == 0 and hi[a] == dims[a] - 1
             reach2 = np.inf if whole_grid else reach * reach
             n = 0
-            found = 0
             for cx in range(lo[0], hi[0] + 1):
                 for cy in range(lo[1], hi[1] + 1):
                     base = (cx * dims[1] + cy) * dims[2]
@@ -324,19 +352,13 @@ def _floored_ball_scan(grid_points, order, keys, table, origin, dims, cell, quer
                         dy = grid_points[m, 1] - q1
                         dz = grid_points[m, 2] - q2
                         dist = dx * dx + dy * dy + dz * dz
-                        if dist > reach2:
-                            continue
+                        # branch-free: kept (n advances) only within the reach
                         gathered[n] = dist
                         gathered_index[n] = m
-                        n += 1
-                        if found < k:
-                            _heap_push(best, found, dist)
-                            found += 1
-                        elif dist < best[0]:
-                            _heap_replace_top(best, k, dist)
-            if found == k:
+                        n += dist <= reach2
+            if n >= k:
                 if not settled:
-                    kth[q] = np.sqrt(best[0])
+                    kth[q] = np.sqrt(_kth_smallest(gathered, n, k, best))
                     settled = True
                 ball = max(radius, kth[q]) * slack
                 ball2 = ball * ball
@@ -346,15 +368,16 @@ def _floored_ball_scan(grid_points, order, keys, table, origin, dims, cell, quer
                 reach = ball
             else:
                 reach *= 1.5
+        # the ball's points to the front (branch-free; a write never passes its read)
         count = 0
-        found = 0
         for g in range(n):
             dist = gathered[g]
-            if dist > ball2:
-                continue
-            count += 1
-            if n_nearest == 0:
-                continue
+            gathered[count] = dist
+            gathered_index[count] = gathered_index[g]
+            count += dist <= ball2
+        found = 0
+        for g in range(count if n_nearest > 0 else 0):
+            dist = gathered[g]
             j = order[gathered_index[g]]
             if j == own[q] or (found == n_nearest and dist >= closest[n_nearest - 1]):
                 continue
@@ -373,10 +396,9 @@ def _floored_ball_scan(grid_points, order, keys, table, origin, dims, cell, quer
         if fill:
             if used + count > members.shape[0]:
                 return q, used
-            for g in range(n):
-                if gathered[g] <= ball2:
-                    members[used] = order[gathered_index[g]]
-                    used += 1
+            for g in range(count):
+                members[used + g] = order[gathered_index[g]]
+            used += count
         sizes[q] = count
         previous = max(kth[q], 1e-3 * cell)
     return queries.shape[0], used
@@ -442,17 +464,23 @@ def floored_balls(
     own = np.full(len(queries), -1, dtype=np.int64) if own is None else np.ascontiguousarray(
         own, dtype=np.int64)
     closest = np.full((len(queries), nearest), -1, dtype=np.int64)
-    # balls hold about k points; the buffer grows when they hold more
-    indices = np.empty(len(queries) * (k + 1) if members else 0, dtype=np.int64)
-    next_query, used = 0, 0
-    while True:
-        next_query, used = _floored_ball_scan(
-            grid.points, grid.order, grid.keys, grid.table, grid.origin, grid.dims, grid.cell,
-            queries, k, float(radius), float(slack), next_query, own, kth, sizes, closest,
-            indices, used)
-        if next_query == len(queries):
-            break
-        indices = np.concatenate([indices, np.empty(len(indices) + 1, dtype=np.int64)])
+
+    def scan(start: int, stop: int) -> np.ndarray:
+        # balls hold about k points; the buffer grows when they hold more
+        indices = np.empty((stop - start) * (k + 1) if members else 0, dtype=np.int64)
+        next_query, used = 0, 0
+        while True:
+            next_query, used = _floored_ball_scan(
+                grid.points, grid.order, grid.keys, grid.table, grid.origin, grid.dims,
+                grid.cell, queries[start:stop], k, float(radius), float(slack), next_query,
+                own[start:stop], kth[start:stop], sizes[start:stop], closest[start:stop],
+                indices, used)
+            if next_query == stop - start:
+                return indices[:used]
+            indices = np.concatenate([indices, np.empty(len(indices) + 1, dtype=np.int64)])
+
+    blocks = over_row_blocks(len(queries), scan)
+    indices = blocks[0] if len(blocks) == 1 else np.concatenate(blocks)
     indptr = np.zeros(len(queries) + 1, dtype=np.int64)
     np.cumsum(sizes, out=indptr[1:])
-    return kth, indptr, indices[:used] if members else None, closest
+    return kth, indptr, indices if members else None, closest

@@ -19,6 +19,7 @@ from saliency.geometry._neighbour_search import (
     build_grid,
     kth_neighbour_distances,
 )
+from saliency.geometry._row_blocks import over_row_blocks, stacked_over_row_blocks
 
 # points sampled to estimate the typical k-th neighbour distance (:func:`floored_grid`)
 _PILOT_QUERIES = 1024
@@ -60,7 +61,8 @@ class Neighbourhoods:
         """Mean of ``values`` (N, ...) over each neighbourhood -> (M, ...)."""
         values = np.asarray(values, dtype=np.float64)
         flat = np.ascontiguousarray(values.reshape(len(values), -1))
-        means = _csr_mean(flat, self.indptr, self.indices)
+        means = stacked_over_row_blocks(len(self.radii), lambda start, stop: _csr_mean(
+            flat, self.indptr[start:stop + 1], self.indices))
         return means.reshape((len(self.radii), *values.shape[1:]))
 
     def scatter_sum(self, values: np.ndarray, n_points: int) -> np.ndarray:
@@ -100,9 +102,11 @@ class Neighbourhoods:
         fewer than ``k + 1`` members. These are the exact ``k`` nearest
         neighbours whenever the ball holds more than ``k`` points.
         """
+        points = np.ascontiguousarray(points, dtype=np.float64)
         out = np.full((len(self.radii), k), -1, dtype=np.int64)
-        _nearest_members(np.ascontiguousarray(points, dtype=np.float64), self.indptr,
-                         self.indices, self.centres, out)
+        over_row_blocks(len(self.radii), lambda start, stop: _nearest_members(
+            points, self.indptr[start:stop + 1], self.indices, self.centres[start:stop],
+            out[start:stop]))
         return out
 
 
@@ -110,13 +114,15 @@ class Neighbourhoods:
 def _csr_mean(values, indptr, indices):  # pragma: no cover - compiled
     out = np.zeros((indptr.shape[0] - 1, values.shape[1]))
     for i in range(indptr.shape[0] - 1):
-        for k in range(indptr[i], indptr[i + 1]):
-            for c in range(values.shape[1]):
-                out[i, c] += values[indices[k], c]
         size = indptr[i + 1] - indptr[i]
-        if size > 0:
-            for c in range(values.shape[1]):
-                out[i, c] /= size
+        if size == 0:
+            continue
+        # one channel at a time, the sum in a register (the same additions in the same order)
+        for c in range(values.shape[1]):
+            total = 0.0
+            for k in range(indptr[i], indptr[i + 1]):
+                total += values[indices[k], c]
+            out[i, c] = total / size
     return out
 
 

@@ -7,6 +7,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from saliency.geometry._neighbourhoods import Neighbourhoods
+from saliency.geometry._row_blocks import stable_argsort, stacked_over_row_blocks
 from saliency.geometry._small_linalg import symmetric_eigen_3x3
 
 
@@ -34,7 +35,8 @@ def neighbourhood_covariances(
     values = np.ascontiguousarray(values, dtype=np.float64)
     kernel = _centred_moments_3d if values.ndim == 2 and values.shape[1] == 3 else (
         _centred_moments)
-    return kernel(values, hoods.indptr, hoods.indices, hoods.centres)
+    return stacked_over_row_blocks(len(hoods.radii), lambda start, stop: kernel(
+        values, hoods.indptr[start:stop + 1], hoods.indices, hoods.centres[start:stop]))
 
 
 @numba.njit(cache=True, nogil=True)
@@ -114,7 +116,8 @@ def pca_frames(
         is the (unoriented) normal, columns 1–2 span the tangent plane.
     """
     means, cov = neighbourhood_covariances(points, hoods)
-    eigenvalues, eigenvectors = _eigen_batch(cov)
+    eigenvalues, eigenvectors = stacked_over_row_blocks(
+        len(cov), lambda start, stop: _eigen_batch(cov[start:stop]))
     return means, eigenvalues, eigenvectors
 
 
@@ -174,7 +177,7 @@ def orient_normals(
     cols = neighbours.ravel()
     rows, cols = rows[cols >= 0], cols[cols >= 0]
     # stable: equal weights (flat regions) keep the row-major edge order
-    by_weight = np.argsort(_edge_weights(normals, rows, cols), kind="stable")
+    by_weight = stable_argsort(_edge_weights(normals, rows, cols))
     return _orient_along_spanning_forest(
         points, normals, rows[by_weight].astype(np.int64), cols[by_weight].astype(np.int64)
     )

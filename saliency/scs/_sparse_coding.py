@@ -37,7 +37,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from saliency.geometry import cholesky_solve
+from saliency.geometry import cholesky_solve, over_row_blocks
 
 SOLVERS = ("batched", "lars", "spams")
 
@@ -117,7 +117,9 @@ def sparse_codes(
     signals, dictionaries, n_atoms = _check_problems(signals, dictionaries, n_atoms, lam)
     if solver == "batched":
         codes = np.zeros(dictionaries.shape[:2])
-        _homotopy_lasso(signals, dictionaries, n_atoms, lam / 2.0, codes)
+        over_row_blocks(len(signals), lambda start, stop: _homotopy_lasso(
+            signals[start:stop], dictionaries[start:stop], n_atoms[start:stop], lam / 2.0,
+            codes[start:stop]))
         return codes
     if solver == "lars":
         return _reference_codes(signals, dictionaries, n_atoms, lam, _lars_code)

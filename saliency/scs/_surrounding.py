@@ -73,7 +73,7 @@ from numbers import Real
 import numba
 import numpy as np
 
-from saliency.geometry import Neighbourhoods
+from saliency.geometry import Neighbourhoods, over_row_blocks
 
 DEGENERACY_TOLERANCE = 1e-4
 """Relative gap under which two tangent eigenvalues, a harmonic sum and zero, or two squared
@@ -163,12 +163,14 @@ def ray_starts_and_centres(
     angles = np.deg2rad(theta) * np.arange(ray_count(theta))
     out = np.empty((len(hoods.radii), len(angles)), dtype=np.int64)
     starts = np.empty(len(hoods.radii), dtype=np.int64)
-    _nearest_to_marks(
-        np.ascontiguousarray(points, dtype=np.float64), hoods.indptr, hoods.indices,
-        hoods.centres, np.ascontiguousarray(frames, dtype=np.float64),
-        ring * hoods.radii, np.cos(angles), np.sin(angles), ray_harmonics(theta),
-        DEGENERACY_TOLERANCE, out, starts,
-    )
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    frames = np.ascontiguousarray(frames, dtype=np.float64)
+    distances = ring * hoods.radii
+    cosines, sines, harmonics = np.cos(angles), np.sin(angles), ray_harmonics(theta)
+    over_row_blocks(len(hoods.radii), lambda start, stop: _nearest_to_marks(
+        points, hoods.indptr[start:stop + 1], hoods.indices, hoods.centres[start:stop],
+        frames[start:stop], distances[start:stop], cosines, sines, harmonics,
+        DEGENERACY_TOLERANCE, out[start:stop], starts[start:stop]))
     return starts, out
 
 
@@ -315,7 +317,8 @@ def unique_atoms(
         limits = tolerance * np.ptp(values, axis=0)
     atoms = np.full(surrounding.shape, -1, dtype=np.int64)
     n_atoms = np.zeros(len(surrounding), dtype=np.int64)
-    _first_distinct(surrounding, values, limits, atoms, n_atoms)
+    over_row_blocks(len(surrounding), lambda start, stop: _first_distinct(
+        surrounding[start:stop], values, limits, atoms[start:stop], n_atoms[start:stop]))
     return atoms, n_atoms
 
 
