@@ -30,17 +30,16 @@ def test_permuting_a_real_mesh_permutes_the_map_exactly(meshes):
 @pytest.mark.realdata
 @pytest.mark.slow
 def test_round_off_jitter_leaves_every_real_map(meshes):
-    """A jitter of 1e-9 R (far below any sampling) should keep r >= 0.9999 on all 380 meshes.
+    """A jitter of 1e-9 R (far below any sampling) keeps r >= 0.9999 on all 380 meshes.
 
-    Measured with the defaults: 379 of 380 do. The rays of isotropic neighbourhoods (regular
-    CAD-like meshes, 104-120 and 143-160) start from an angular harmonic of the members, not
-    the undefined principal axis (``saliency.scs._surrounding``); before that, 16 meshes
-    failed (min r 0.989, mesh 104). Mesh 114 (r 0.99981) is a thin regular strip: its PCA
-    normals are ill-conditioned (λ_mid - λ_min a few % of λ_mid on neighbourhoods ~30x
-    longer than wide) and turn by up to 1e-4 rad, and exact distance ties on its
-    mirror-symmetric neighbourhoods go to a point order that itself follows the jitter.
-    Guarded here at that level; the test reports itself as an expected failure while any
-    mesh is below 0.9999.
+    Measured with the defaults: all 380 do (lowest: mesh 152, r 0.99992). The rays of
+    isotropic neighbourhoods (regular CAD-like meshes, 104-120 and 143-160) start from an
+    angular harmonic of the members, not the undefined principal axis, and their
+    near-duplicate atoms are merged nearest-value-first, not in the undefined ray order
+    (``saliency.scs._surrounding``). Before the first, 16 meshes failed (min r 0.989, mesh
+    104); before the second, mesh 114 (a thin regular strip, r 0.99981). What is left on
+    mesh 114 (r 0.99998): exact distance ties to a mark on mirror-symmetric anisotropic
+    neighbourhoods, which round-off decides (2 neighbourhoods change ``S_M``).
     """
     assert len(meshes) == 380
     correlations = {}
@@ -51,8 +50,5 @@ def test_round_off_jitter_leaves_every_real_map(meshes):
         clean = SparseCodingSaliency().compute(points)
         moved = SparseCodingSaliency().compute(points + jitter)
         correlations[path.stem] = float(np.corrcoef(clean, moved)[0, 1])
-    values = np.array(list(correlations.values()))
-    assert values.min() >= 0.9998 and np.sum(values < 0.9999) <= 1
     low = {name: round(r, 6) for name, r in correlations.items() if not r >= 0.9999}
-    if low:
-        pytest.xfail(f"maps that moved with a 1e-9 R jitter (Pearson r): {low}")
+    assert not low, f"maps that moved with a 1e-9 R jitter (Pearson r): {low}"

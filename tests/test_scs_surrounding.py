@@ -7,7 +7,12 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from saliency.geometry import Neighbourhoods, pca_frames, radius_neighbourhoods
-from saliency.scs._surrounding import ray_harmonics, ray_starts_and_centres
+from saliency.scs._surrounding import (
+    nearest_value_first,
+    ray_harmonics,
+    ray_starts_and_centres,
+    unique_atoms,
+)
 from tests.test_scs import bumpy_sphere
 
 
@@ -137,3 +142,41 @@ def test_the_order_of_the_members_does_not_matter(ring):
         expected = ray_starts_and_centres(cloud, hood, frames, ring=ring)
         found = ray_starts_and_centres(cloud, other, frames, ring=ring)
         assert np.array_equal(found[0], expected[0]) and np.array_equal(found[1], expected[1])
+
+
+def test_nearest_value_first_sorts_the_chosen_rows_by_distance_to_their_signal():
+    values = np.array([[0.0, 0.0], [3.0, 0.0], [1.0, 1.0], [1.0, -1.0], [0.5, 0.0]])
+    signals = np.array([[1.0, 0.0], [0.0, 0.0], [9.0, 9.0]])
+    surrounding = np.array([[1, -1, 2, 0, 3, 4], [1, 2, -1, 4, 0, 3], [4, 3, 2, 1, 0, -1]])
+    found = nearest_value_first(surrounding, values, signals, np.array([True, True, False]))
+    # squared distances to (1, 0): 0 → 1, 1 → 4, 2 → 1, 3 → 1, 4 → 0.25; ties by value
+    assert found[0].tolist() == [4, 0, 3, 2, 1, -1]
+    # to (0, 0): 0 → 0, 1 → 9, 2 → 2, 3 → 2, 4 → 0.25
+    assert found[1].tolist() == [0, 4, 3, 2, 1, -1]
+    assert found[2].tolist() == surrounding[2].tolist()  # not chosen: ray order kept
+
+
+def test_the_dictionary_of_an_isotropic_neighbourhood_ignores_its_tangent_frame():
+    # a square lattice patch is isotropic: any orthonormal tangent pair is a valid PCA frame,
+    # so the first ray and the sense of the rays are round-off's choice
+    points, hoods = one_hood(lattice("square"), 2.0)
+    # atom values that chain round the ring: the marks hit 8 members 45° apart, neighbours
+    # agree to the tolerance (0.2 of the range 5.5 rad: 1.1) and members 90° apart do not,
+    # so which atoms survive the merge depends on the order they are met in
+    angle = np.mod(np.arctan2(points[:, 1], points[:, 0]), 2 * np.pi)
+    values = np.column_stack([angle, np.hypot(points[:, 0], points[:, 1])])
+    values[0] = [0.0, 2 * np.pi]  # the centre: outside every chain
+    kept, kept_in_ray_order = set(), set()
+    for turn in np.linspace(0.0, 1.0, 5):
+        for sense in (1.0, -1.0):
+            c, s = np.cos(turn), np.sin(turn)
+            frame = np.array([[0.0, -sense * s, c], [0.0, sense * c, s], [1.0, 0.0, 0.0]])
+            starts, centres = ray_starts_and_centres(points, hoods, frame[None])
+            assert starts.tolist() == [12]
+            ordered = nearest_value_first(centres, values, values[:1], starts != 0)
+            atoms, n_atoms = unique_atoms(ordered, values, 0.2)
+            kept.add(tuple(sorted(atoms[0, : n_atoms[0]])))
+            raw, n_raw = unique_atoms(centres, values, 0.2)
+            kept_in_ray_order.add(tuple(sorted(raw[0, : n_raw[0]])))
+    assert len(kept) == 1
+    assert len(kept_in_ray_order) > 1  # merged in ray order, the frame decides the atoms

@@ -41,7 +41,12 @@ from saliency.geometry import (
 from saliency.scs._adaptive_radius import adaptive_radii
 from saliency.scs._features import FEATURE_SCALINGS, global_rarity, scale_channels
 from saliency.scs._sparse_coding import SOLVERS, codelengths, sparse_codes
-from saliency.scs._surrounding import ray_count, surrounding_centres, unique_atoms
+from saliency.scs._surrounding import (
+    nearest_value_first,
+    ray_count,
+    ray_starts_and_centres,
+    unique_atoms,
+)
 
 SCALES = ("bounding_radius", "none")
 FUSIONS = ("product", "sum", "max", "min", "sparsity")
@@ -487,11 +492,12 @@ class SparseCodingSaliency(SaliencyMethod):
         normals = np.empty((n, 3))
         gaussian = np.empty(n)
         surrounding = np.empty((n, ray_count(params["theta"])), dtype=np.int64)
+        starts = np.empty(n, dtype=np.int64)
         for start, stop, chunk in hoods:
             _, _, frames = pca_frames(local, chunk)
             normals[start:stop] = frames[:, :, 0]
             gaussian[start:stop] = quadric_curvatures(local, chunk, frames)[0]
-            surrounding[start:stop] = surrounding_centres(
+            starts[start:stop], surrounding[start:stop] = ray_starts_and_centres(
                 local, chunk, frames, params["theta"], params["ring"]
             )
             if not floored:
@@ -509,6 +515,8 @@ class SparseCodingSaliency(SaliencyMethod):
             mean_rarity[start:stop] = chunk.mean(rarity)
         descriptors = np.column_stack([local_means, mean_rarity])
         coding = descriptors if params["atom_norm"] == "none" else unit_rows(descriptors)
+        # the ray order of an isotropic neighbourhood (start != 0) is undefined
+        surrounding = nearest_value_first(surrounding, coding, coding, starts != 0)
         atoms, n_atoms = unique_atoms(surrounding, coding, float(params["atom_tolerance"]))
         return _Dictionaries(
             order=order, scale=scale, radii=radii, normals=normals, gaussian=gaussian,

@@ -64,6 +64,29 @@ it (measured: ≥ 10⁻⁴ on meshes 1 and 336, ≥ 10⁻³ on all but 3 of thei
 20 211 neighbourhoods). Neighbourhoods of regular meshes whose rounded
 coordinates leave a gap between the two (10⁻⁶ … 10⁻⁴ on mesh 104) are
 treated as isotropic, which they are up to that rounding.
+
+**Atom order** **[choice]**: :func:`unique_atoms` keeps the first of
+near-duplicate atoms (values equal to ``atom_tolerance`` of each channel's
+range), so which one survives depends on the order of the rays. On an
+isotropic neighbourhood that order is undefined even though the marks are
+not: the first ray is ``ψ_m`` modulo θ and the rays turn in the sense of the
+tangent axes, both picked by round-off. There the centres are taken
+nearest-value-first (:func:`nearest_value_first`: by the distance of their
+coding-space value to the neighbourhood's own, equal distances in
+lexicographic order of the values), so the dictionary is a function of the
+values alone and keeps, of near-duplicates, the one nearest the signal.
+Measured on the flat regular strip of mesh 114, whose dictionaries hold
+chains of atoms 10⁻⁸ … 10⁻⁵ from the signal (the rounding of the file's
+coordinates): a ``10⁻⁹ R`` jitter turned the ray order of 243 isotropic
+neighbourhoods, changed which near-duplicates were kept, and changed
+``S_M`` on 7 of them (map r = 0.99981); nearest-value-first leaves it at
+r = 0.99998. Anisotropic neighbourhoods keep the paper's ray order from the
+principal axis: the sense of their rays also follows the signs of the PCA
+axes (the jitter mirrored it on 23 of the 5 495 of mesh 114, changing no
+``S_M``), but nearest-value-first there too moved the clean maps of meshes
+152 and 353 (r = 0.9994 and 0.9991 to the paper's order) for no gain on
+mesh 114, while this way the maps of meshes without isotropic
+neighbourhoods stay bit for bit.
 """
 
 from __future__ import annotations
@@ -280,6 +303,51 @@ def _nearest_from(us, vs, members, centre, distance, cosines, sines, start, tole
                 out[a] = j
 
 
+def nearest_value_first(
+    surrounding: np.ndarray, values: np.ndarray, signals: np.ndarray, rows: np.ndarray
+) -> np.ndarray:
+    """The centres of the chosen rows in order of their value's distance to the row's signal.
+
+    :func:`unique_atoms` keeps the first of near-duplicate atoms. On an
+    isotropic neighbourhood the ray order is undefined (see *Atom order* in
+    the module docstring); this order is defined by the values alone.
+
+    Parameters
+    ----------
+    surrounding : (M, R) int array
+        From :func:`surrounding_centres` (-1 = none).
+    values : (N, C) float array
+        The atom value of every point.
+    signals : (M, C) float array
+        The value every row is coded from (its own descriptor).
+    rows : (M,) bool array
+        The rows to reorder.
+
+    Returns
+    -------
+    (M, R) int64 array
+        ``surrounding`` with every chosen row's centres sorted by the squared
+        Euclidean distance from ``values[q]`` to ``signals[i]`` (equal
+        distances in lexicographic order of ``values[q]``), -1 entries last;
+        the other rows unchanged.
+    """
+    surrounding = np.asarray(surrounding, dtype=np.int64)
+    values = np.asarray(values, dtype=np.float64)
+    out = surrounding.copy()
+    chosen = np.flatnonzero(rows)
+    if len(chosen) == 0:
+        return out
+    centres = surrounding[chosen]
+    atoms = values[np.maximum(centres, 0)]
+    gaps = np.where(centres >= 0, ((atoms - signals[chosen][:, None]) ** 2).sum(axis=2), np.inf)
+    row = np.broadcast_to(np.arange(len(chosen))[:, None], centres.shape)
+    # np.lexsort sorts by its last key first: row, then distance, then the values' channels
+    keys = [atoms[..., c].ravel() for c in range(values.shape[1] - 1, -1, -1)]
+    order = np.lexsort([*keys, gaps.ravel(), row.ravel()])
+    out[chosen] = centres.ravel()[order].reshape(centres.shape)
+    return out
+
+
 def unique_atoms(
     surrounding: np.ndarray, values: np.ndarray | None = None, tolerance: float = 1e-9
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -298,6 +366,9 @@ def unique_atoms(
         The atom value of every point (its neighbourhood descriptor).
     tolerance : float
         Relative tolerance of the value comparison.
+
+    Of several atoms equal to ``tolerance``, the first in each row is kept
+    (see :func:`nearest_value_first` for rows whose order is undefined).
 
     Returns
     -------
