@@ -78,6 +78,7 @@ from saliency.geometry._neighbourhoods import (
 from saliency.geometry._normals import neighbourhood_covariances, orient_normals, pca_frames
 from saliency.geometry._points import (
     bounding_radius,
+    column_extremes,
     normalise_scale,
     validate_faces,
     validate_points,
@@ -113,6 +114,7 @@ __all__ = [
     "chi_square_rows",
     "cholesky_solve",
     "cluster_simplify",
+    "column_extremes",
     "cotangent_laplacian",
     "density_neighbours",
     "distance_pairs",

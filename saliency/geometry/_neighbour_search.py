@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from saliency.geometry._points import column_extremes
 from saliency.geometry._row_blocks import over_row_blocks
 
 # a dense cell table is used while it has at most this many entries per point
@@ -73,12 +74,12 @@ def build_grid(points: np.ndarray, cell: float) -> PointGrid:
     """
     if not (np.isfinite(cell) and cell > 0):
         raise ValueError(f"cell: expected a positive cell size, got {cell}")
-    origin = points.min(axis=0)
-    extent = points.max(axis=0) - origin
+    origin, highest = column_extremes(points)
+    extent = highest - origin
     if np.prod(np.floor(extent / cell) + 1.0) > 2.0**62:
         raise ValueError(f"cell: {cell} is too small for a cloud of extent {extent}")
     coords = np.floor((points - origin) / cell).astype(np.int64)
-    dims = coords.max(axis=0) + 1
+    dims = column_extremes(coords)[1] + 1
     keys = (coords[:, 0] * dims[1] + coords[:, 1]) * dims[2] + coords[:, 2]
     order = np.argsort(keys, kind="stable")
     sorted_keys = keys[order]

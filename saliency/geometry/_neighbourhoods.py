@@ -19,6 +19,7 @@ from saliency.geometry._neighbour_search import (
     build_grid,
     kth_neighbour_distances,
 )
+from saliency.geometry._points import column_extremes
 from saliency.geometry._row_blocks import over_row_blocks, stacked_over_row_blocks
 
 # points sampled to estimate the typical k-th neighbour distance (:func:`floored_grid`)
@@ -170,7 +171,8 @@ RADIUS_SLACK = 1 + 1e-6
 
 def _search_grid(points: np.ndarray, cell: float) -> PointGrid:
     """Grid of side ``cell``, enlarged when needed so that keys stay small (1e5 cells/axis)."""
-    extent = float(np.ptp(points, axis=0).max())
+    lowest, highest = column_extremes(points)
+    extent = float((highest - lowest).max())
     return build_grid(points, max(cell, extent * 1e-5, np.finfo(float).tiny))
 
 

@@ -5,6 +5,22 @@ from __future__ import annotations
 import numpy as np
 
 
+def column_extremes(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Minimum and maximum of every column of an (N, C) array (N >= 1).
+
+    The same values as ``values.min(axis=0)`` and ``values.max(axis=0)``,
+    one pass per column: numpy's axis-0 reduction of a narrow C-ordered
+    array runs an inner loop of ``C`` values per row, ~10x slower at C = 3.
+
+    Returns
+    -------
+    lowest, highest : (C,) arrays of ``values``' dtype
+    """
+    columns = range(values.shape[1])
+    return (np.array([values[:, c].min() for c in columns], dtype=values.dtype),
+            np.array([values[:, c].max() for c in columns], dtype=values.dtype))
+
+
 def validate_points(points: np.ndarray, *, min_points: int = 1, name: str = "points") -> np.ndarray:
     """Check a point set and return it as a float64 (N, 3) array.
 

@@ -53,10 +53,10 @@ def row_blocks(rows: int, threads: int | None = None) -> list[tuple[int, int]]:
     return [(int(start), int(stop)) for start, stop in itertools.pairwise(bounds)]
 
 
-def _pool(threads: int) -> ThreadPoolExecutor:
+def _pool(workers: int) -> ThreadPoolExecutor:
     # a process forked from one with a pool has the pool object but not its threads
     global _executor, _executor_key
-    key = (os.getpid(), max(threads, kernel_threads()))
+    key = (os.getpid(), max(workers, kernel_threads() - 1))
     if _executor_key != key:
         _executor = ThreadPoolExecutor(max_workers=key[1], thread_name_prefix="pcsal-rows")
         _executor_key = key
@@ -90,9 +90,11 @@ def over_row_blocks(
     blocks = row_blocks(rows, threads)
     if len(blocks) == 1 or getattr(_in_block, "active", False):
         return [work(start, stop) for start, stop in blocks]
-    futures = [_pool(len(blocks)).submit(_run_block, work, start, stop)
-               for start, stop in blocks]
-    return [future.result() for future in futures]
+    # the calling thread takes the first block while the pool's threads take the others
+    futures = [_pool(len(blocks) - 1).submit(_run_block, work, start, stop)
+               for start, stop in blocks[1:]]
+    first = _run_block(work, *blocks[0])
+    return [first, *(future.result() for future in futures)]
 
 
 def _run_block(work: Callable[[int, int], Result], start: int, stop: int) -> Result:

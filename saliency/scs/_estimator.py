@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from functools import cached_property
 from numbers import Integral, Real
 from typing import Any
 
@@ -228,11 +229,23 @@ class _Dictionaries:
     n_atoms: np.ndarray
     hoods: NeighbourhoodChunks
 
+    @cached_property
+    def input_rows(self) -> np.ndarray:
+        """(N,) the row (in cell order) of every input point: the inverse of ``order``."""
+        rows = np.empty_like(self.order)
+        rows[self.order] = np.arange(len(self.order))
+        return rows
+
+    def in_input_order(self, values: np.ndarray) -> np.ndarray:
+        """``values`` (one row per point, in cell order) in input order."""
+        return np.take(values, self.input_rows, axis=0)
+
     def dictionaries(self, start: int, stop: int) -> np.ndarray:
         """(stop - start, R, 5) atoms (surrounding descriptors in coding space), 0-padded."""
         # index -1 (padding) picks the appended zero row
         padded = np.vstack([self.coding, np.zeros((1, self.coding.shape[1]))])
-        return padded[self.atoms[start:stop]]
+        # np.take: the same rows as fancy indexing, 2x faster here
+        return np.take(padded, self.atoms[start:stop], axis=0)
 
 
 def unit_rows(values: np.ndarray) -> np.ndarray:
@@ -569,33 +582,27 @@ class SparseCodingSaliency(SaliencyMethod):
                 np.column_stack([neighbourhood_maps[i] for i in indices]), mode
             )
             for column, index in enumerate(indices):
-                point_maps[index] = self._to_input_order(stage.order, minmax(totals[:, column]))
+                point_maps[index] = stage.in_input_order(minmax(totals[:, column]))
         if keep:
             codes, model, data = codes_cache[kept_key]
             self._keep(stage, codes, model, data, neighbourhood_maps[0])
         return point_maps
 
-    @staticmethod
-    def _to_input_order(order: np.ndarray, values: np.ndarray) -> np.ndarray:
-        out = np.empty_like(values)
-        out[order] = values
-        return out
-
     def _keep(self, stage: _Dictionaries, codes, model, data, neighbourhood_saliency) -> None:
-        back = stage.order
+        back = stage.in_input_order
         self.scale_ = stage.scale
-        self.radii_ = self._to_input_order(back, stage.radii)
-        self.normals_ = self._to_input_order(back, stage.normals)
-        self.gaussian_curvature_ = self._to_input_order(back, stage.gaussian)
-        self.features_ = self._to_input_order(back, stage.features)
-        self.descriptors_ = self._to_input_order(back, stage.descriptors)
-        atoms = np.where(stage.atoms >= 0, back[np.maximum(stage.atoms, 0)], -1)
-        self.atoms_ = self._to_input_order(back, atoms)
-        self.n_atoms_ = self._to_input_order(back, stage.n_atoms)
-        self.codes_ = self._to_input_order(back, codes)
-        self.model_codelength_ = self._to_input_order(back, model)
-        self.data_codelength_ = self._to_input_order(back, data)
-        self.neighbourhood_saliency_ = self._to_input_order(back, neighbourhood_saliency)
+        self.radii_ = back(stage.radii)
+        self.normals_ = back(stage.normals)
+        self.gaussian_curvature_ = back(stage.gaussian)
+        self.features_ = back(stage.features)
+        self.descriptors_ = back(stage.descriptors)
+        atoms = np.where(stage.atoms >= 0, stage.order[np.maximum(stage.atoms, 0)], -1)
+        self.atoms_ = back(atoms)
+        self.n_atoms_ = back(stage.n_atoms)
+        self.codes_ = back(codes)
+        self.model_codelength_ = back(model)
+        self.data_codelength_ = back(data)
+        self.neighbourhood_saliency_ = back(neighbourhood_saliency)
 
     def _compute(self, shape: ShapeGeometry) -> np.ndarray:
         params = self.get_params()

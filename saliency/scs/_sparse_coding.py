@@ -37,7 +37,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from saliency.geometry import cholesky_solve, over_row_blocks
+from saliency.geometry import cholesky_solve, over_row_blocks, stacked_over_row_blocks
 
 SOLVERS = ("batched", "lars", "spams")
 
@@ -305,8 +305,13 @@ def codelengths(
     data : (P,) float64 array
         ``S_l = |x - Dα|₁``, the L1 norm of the residual (units of the features).
     """
-    magnitude = np.abs(codes)
-    largest = magnitude.max(axis=1, initial=0.0, keepdims=True)
-    model = ((magnitude > tolerance * largest) & (magnitude > 0)).sum(axis=1)
-    residual = signals - np.einsum("pkm,pk->pm", dictionaries, codes)
-    return model, np.abs(residual).sum(axis=1)
+    def rows(start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
+        magnitude = np.abs(codes[start:stop])
+        largest = magnitude.max(axis=1, initial=0.0, keepdims=True)
+        model = ((magnitude > tolerance * largest) & (magnitude > 0)).sum(axis=1)
+        residual = signals[start:stop] - np.einsum(
+            "pkm,pk->pm", dictionaries[start:stop], codes[start:stop])
+        return model, np.abs(residual).sum(axis=1)
+
+    # numpy releases the GIL in these loops
+    return stacked_over_row_blocks(len(codes), rows)

@@ -96,7 +96,7 @@ from numbers import Real
 import numba
 import numpy as np
 
-from saliency.geometry import Neighbourhoods, over_row_blocks
+from saliency.geometry import Neighbourhoods, column_extremes, over_row_blocks
 
 DEGENERACY_TOLERANCE = 1e-4
 """Relative gap under which two tangent eigenvalues, a harmonic sum and zero, or two squared
@@ -385,7 +385,8 @@ def unique_atoms(
         limits = np.zeros(0)
     else:
         values = np.ascontiguousarray(values, dtype=np.float64)
-        limits = tolerance * np.ptp(values, axis=0)
+        lowest, highest = column_extremes(values)
+        limits = tolerance * (highest - lowest)
     atoms = np.full(surrounding.shape, -1, dtype=np.int64)
     n_atoms = np.zeros(len(surrounding), dtype=np.int64)
     over_row_blocks(len(surrounding), lambda start, stop: _first_distinct(
