@@ -291,28 +291,31 @@ def choose_default(summary: pd.DataFrame, dense: dict[str, float] | None = None)
     """
     readings = summary.loc[[c for c in summary.index if c in READINGS]]
     dense = dense or {}
-    affordable = (readings["cost_vs_first_build"] <= COST_GATE) & pd.Series(
-        [dense.get(c, 0.0) <= COST_GATE for c in readings.index], index=readings.index)
-    if not affordable.any() and not (readings["stability_fig9_noise"] >= STABILITY_GATE).any():
+    cost = pd.Series([cost_ratio(readings, c, dense) for c in readings.index],
+                     index=readings.index, dtype=float)
+    affordable = cost <= COST_GATE
+    stable = readings["stability_fig9_noise"] >= STABILITY_GATE
+    if not (affordable.any() or stable.any()):
         raise ValueError(f"no SCS reading is stable or within {COST_GATE}x the first build's "
                          "time")
-    stable = readings["stability_fig9_noise"] >= STABILITY_GATE
     passing = readings[stable & affordable]
     if len(passing):
         return str(passing[["landmarks_auc", "synthetic_auc"]].mean(axis=1).idxmax())
     if stable.any():
-        cost = pd.Series([max(readings.loc[c, "cost_vs_first_build"], dense.get(c, 0.0))
-                          for c in readings.index], index=readings.index)
         return str(cost[stable].idxmin())
     return str(readings.loc[affordable, "stability_fig9_noise"].idxmax())
 
 
+def cost_ratio(summary: pd.DataFrame, config: str, dense: dict[str, float]) -> float:
+    """The larger of ``config``'s measured costs over the first build's: on mesh 336
+    (``summary``) and, where measured (``dense``), on 10^6 points."""
+    return max(float(summary.loc[config, "cost_vs_first_build"]), dense.get(config, 0.0))
+
+
 def passes_gates(summary: pd.DataFrame, config: str, dense: dict[str, float]) -> bool:
     """Whether ``config`` meets both gates of :func:`choose_default`."""
-    row = summary.loc[config]
-    return bool(row["stability_fig9_noise"] >= STABILITY_GATE
-                and row["cost_vs_first_build"] <= COST_GATE
-                and dense.get(config, 0.0) <= COST_GATE)
+    return bool(summary.loc[config, "stability_fig9_noise"] >= STABILITY_GATE
+                and cost_ratio(summary, config, dense) <= COST_GATE)
 
 
 def select_default(summary: pd.DataFrame) -> tuple[str, dict[str, float]]:
@@ -470,7 +473,7 @@ def main(argv: list[str] | None = None) -> int:
     if choice is not None:
         row = summary.loc[choice]
         stable = row["stability_fig9_noise"] >= STABILITY_GATE
-        within = max(row["cost_vs_first_build"], dense.get(choice, 0.0)) <= COST_GATE
+        within = cost_ratio(summary, choice, dense) <= COST_GATE
         print(f"chosen reading: {choice}; stability {row['stability_fig9_noise']:.4f} "
               f"({'meets' if stable else 'misses'} the target {STABILITY_GATE}); cost "
               f"{row['cost_vs_first_build']:.3f}x on mesh {SPEED_MESH}, "
