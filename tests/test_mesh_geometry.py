@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pytest
 import trimesh
@@ -17,6 +18,7 @@ from saliency.geometry import (
     vertex_adjacency,
 )
 from saliency.geometry._mesh import _unique_rows
+from saliency.geometry._row_blocks import MIN_ROWS_PER_BLOCK, row_blocks
 
 
 @pytest.fixture(scope="module")
@@ -92,6 +94,27 @@ def test_gaussian_average_by_hand():
                                    together[:, column], rtol=1e-12)
     with pytest.raises(ValueError, match="sigma"):
         gaussian_weighted_average(points, values, sigma=0.0)
+
+
+def test_gaussian_averages_over_row_blocks_match_brute_force(monkeypatch):
+    # enough points for several row blocks: pairs whose points lie in different blocks
+    # are added to both points' sums from one block
+    rng = np.random.default_rng(5)
+    cloud, field = rng.uniform(0, 1, (3 * MIN_ROWS_PER_BLOCK, 3)), rng.standard_normal(
+        3 * MIN_ROWS_PER_BLOCK)
+    sigmas = np.array([0.03, 0.06])
+    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 3)
+    assert len(row_blocks(len(cloud))) == 3
+    blocked = gaussian_weighted_averages(cloud, field, sigmas)
+    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 1)
+    np.testing.assert_allclose(gaussian_weighted_averages(cloud, field, sigmas), blocked,
+                               rtol=1e-13)
+    distances = np.linalg.norm(cloud[:, None] - cloud[None], axis=2)
+    for column, sigma in enumerate(sigmas):
+        weight = np.where(distances <= 2 * sigma, np.exp(-distances**2 / (2 * sigma**2)), 0.0)
+        # atol: averages near 0
+        np.testing.assert_allclose(blocked[:, column], weight @ field / weight.sum(axis=1),
+                                   rtol=1e-12, atol=1e-12)
 
 
 def test_cluster_simplify_reduces_and_maps_every_vertex(sphere):

@@ -166,41 +166,51 @@ def mean_curvature(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True, nogil=True)
-def _gaussian_sums(grid_points, grid_values, keys, table, origin, dims, cell, queries,
-                   supports2, inverse_two_var, weight_sums,
-                   value_sums):  # pragma: no cover - compiled
-    """For every query and scale ``s``: ``Σ w`` and ``Σ w f`` over the grid points within
-    ``sqrt(supports2[s])``, ``w = exp(-d² · inverse_two_var[s])`` (supports ascending;
-    ``grid_values`` in the grid's point order)."""
+def _gaussian_pair_sums(grid_points, grid_values, keys, table, origin, dims, cell, start, stop,
+                        supports2, inverse_two_var, weight_sums,
+                        value_sums):  # pragma: no cover - compiled
+    """Add every pair's Gaussian weights to the sums of both its points, at every scale.
+
+    For each point ``q`` of ``start..stop`` (grid order) and each grid point ``k > q``
+    within ``sqrt(supports2[s])``: ``w = exp(-d² · inverse_two_var[s])`` is added to
+    ``weight_sums[q, s]`` and ``weight_sums[k, s]``, ``w f_k`` to ``value_sums[q, s]`` and
+    ``w f_q`` to ``value_sums[k, s]``; ``q`` itself adds ``1`` and ``f_q`` to its own
+    row (supports ascending; ``grid_values`` and the sums in the grid's point order).
+    Each distance and weight is computed once, for the pair.
+    """
     lo = np.empty(3, np.int64)
     hi = np.empty(3, np.int64)
     n_scales = supports2.shape[0]
-    weights = np.empty(n_scales)
-    values = np.empty(n_scales)
-    reach = np.sqrt(supports2[n_scales - 1])
-    for q in range(queries.shape[0]):
-        weights[:] = 0.0
-        values[:] = 0.0
-        qx, qy, qz = queries[q, 0], queries[q, 1], queries[q, 2]
-        _cell_bounds(queries[q], reach, origin, dims, cell, lo, hi)
+    widest = supports2[n_scales - 1]
+    reach = np.sqrt(widest)
+    for q in range(start, stop):
+        own = grid_values[q]
+        qx, qy, qz = grid_points[q, 0], grid_points[q, 1], grid_points[q, 2]
+        for s in range(n_scales):
+            weight_sums[q, s] += 1.0
+            value_sums[q, s] += own
+        _cell_bounds(grid_points[q], reach, origin, dims, cell, lo, hi)
         for cx in range(lo[0], hi[0] + 1):
             for cy in range(lo[1], hi[1] + 1):
                 base = (cx * dims[1] + cy) * dims[2]
-                first = _first_point(keys, table, base + lo[2])
+                first = max(_first_point(keys, table, base + lo[2]), q + 1)
                 last = _first_point(keys, table, base + hi[2] + 1)
                 for k in range(first, last):
                     dx = grid_points[k, 0] - qx
                     dy = grid_points[k, 1] - qy
                     dz = grid_points[k, 2] - qz
                     d2 = dx * dx + dy * dy + dz * dz
+                    if d2 > widest:
+                        continue
+                    other = grid_values[k]
                     for s in range(n_scales - 1, -1, -1):
                         if d2 > supports2[s]:
                             break
                         weight = np.exp(-d2 * inverse_two_var[s])
-                        weights[s] += weight
-                        values[s] += weight * grid_values[k]
-        weight_sums[q] = weights
-        value_sums[q] = values
+                        weight_sums[q, s] += weight
+                        value_sums[q, s] += weight * other
+                        weight_sums[k, s] += weight
+                        value_sums[k, s] += weight * own
 
 
 def gaussian_weighted_averages(
@@ -210,9 +220,11 @@ def gaussian_weighted_averages(
 
     ``G_σ(v) = Σ_x f(x) exp(-|x - v|² / (2σ²)) / Σ_x exp(-|x - v|² / (2σ²))`` over
     the points ``x`` within ``cutoff · σ`` of ``v`` (``v`` included; Lee et
-    al. 2005, eq. 1). One grid scan at the widest support serves every scale
-    (each pair's distance is computed once), in row blocks in threads
-    (:func:`~saliency.geometry.over_row_blocks`).
+    al. 2005, eq. 1). One grid scan at the widest support serves every scale,
+    in row blocks in threads (:func:`~saliency.geometry.over_row_blocks`); each
+    pair of points is visited once, from the point earlier in the grid's
+    order, and its weights are added to both points' sums (half the distances
+    and exponentials of a scan from every point).
 
     Parameters
     ----------
@@ -238,19 +250,24 @@ def gaussian_weighted_averages(
     supports = cutoff * sigmas[ascending]
     # cells of half the widest support: a query on a surface scans about twice its ball
     grid = _search_grid(points, supports[-1] / 2)
-    queries = grid.points  # in cell order, so that neighbouring queries share memory
     grid_values = values[grid.order]
-    weight_sums = np.zeros((len(points), len(sigmas)))
-    value_sums = np.zeros((len(points), len(sigmas)))
     supports2 = supports**2
     inverse_two_var = 1.0 / (2 * sigmas[ascending] ** 2)
 
-    def block(start: int, stop: int) -> None:
-        _gaussian_sums(grid.points, grid_values, grid.keys, grid.table, grid.origin, grid.dims,
-                       grid.cell, queries[start:stop], supports2, inverse_two_var,
-                       weight_sums[start:stop], value_sums[start:stop])
+    def block(start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
+        # a block adds to the rows of points outside it too: sums of its own
+        weight_sums = np.zeros((len(points), len(sigmas)))
+        value_sums = np.zeros((len(points), len(sigmas)))
+        _gaussian_pair_sums(grid.points, grid_values, grid.keys, grid.table, grid.origin,
+                            grid.dims, grid.cell, start, stop, supports2, inverse_two_var,
+                            weight_sums, value_sums)
+        return weight_sums, value_sums
 
-    over_row_blocks(len(points), block)
+    parts = over_row_blocks(len(points), block)
+    weight_sums, value_sums = parts[0]
+    for block_weights, block_values in parts[1:]:
+        weight_sums += block_weights
+        value_sums += block_values
     averages = np.empty_like(weight_sums)
     averages[grid.order[:, None], ascending[None, :]] = value_sums / weight_sums
     return averages
