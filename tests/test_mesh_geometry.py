@@ -96,24 +96,24 @@ def test_gaussian_average_by_hand():
         gaussian_weighted_average(points, values, sigma=0.0)
 
 
-def test_gaussian_averages_over_row_blocks_match_brute_force(monkeypatch):
-    # enough points for several row blocks: pairs whose points lie in different blocks
-    # are added to both points' sums from one block
+def test_gaussian_averages_match_brute_force_for_any_thread_count(monkeypatch):
+    # enough points for several chunks and row blocks: pairs whose points lie in
+    # different chunks are added to both points' sums from one chunk
     rng = np.random.default_rng(5)
-    cloud, field = rng.uniform(0, 1, (3 * MIN_ROWS_PER_BLOCK, 3)), rng.standard_normal(
-        3 * MIN_ROWS_PER_BLOCK)
+    n = 3 * MIN_ROWS_PER_BLOCK
+    cloud, field = rng.uniform(0, 1, (n, 3)), rng.standard_normal(n)
     sigmas = np.array([0.03, 0.06])
-    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 3)
-    assert len(row_blocks(len(cloud))) == 3
-    blocked = gaussian_weighted_averages(cloud, field, sigmas)
     monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 1)
-    np.testing.assert_allclose(gaussian_weighted_averages(cloud, field, sigmas), blocked,
-                               rtol=1e-13)
+    alone = gaussian_weighted_averages(cloud, field, sigmas)
+    for threads in (2, 3):
+        monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", threads)
+        assert len(row_blocks(n)) == threads
+        assert np.array_equal(gaussian_weighted_averages(cloud, field, sigmas), alone)
     distances = np.linalg.norm(cloud[:, None] - cloud[None], axis=2)
     for column, sigma in enumerate(sigmas):
         weight = np.where(distances <= 2 * sigma, np.exp(-distances**2 / (2 * sigma**2)), 0.0)
         # atol: averages near 0
-        np.testing.assert_allclose(blocked[:, column], weight @ field / weight.sum(axis=1),
+        np.testing.assert_allclose(alone[:, column], weight @ field / weight.sum(axis=1),
                                    rtol=1e-12, atol=1e-12)
 
 

@@ -9,6 +9,7 @@ vertices to the simplified ones.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numba
@@ -19,6 +20,12 @@ from saliency.geometry._areas import vertex_areas
 from saliency.geometry._neighbour_search import _cell_bounds, _first_point
 from saliency.geometry._neighbourhoods import _search_grid
 from saliency.geometry._row_blocks import over_row_blocks
+
+#: the Gaussian sums are made in at most this many chunks of at least
+#: ``MIN_ROWS_PER_CHUNK`` points (each chunk's sums span its rows and the later rows
+#: its points reach: at most ``MAX_CHUNKS`` times the memory of one full set of sums)
+MAX_CHUNKS = 8
+MIN_ROWS_PER_CHUNK = 1024
 
 
 def _unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -167,28 +174,40 @@ def mean_curvature(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 @numba.njit(cache=True, nogil=True)
 def _gaussian_pair_sums(grid_points, grid_values, keys, table, origin, dims, cell, start, stop,
-                        supports2, inverse_two_var, weight_sums,
-                        value_sums):  # pragma: no cover - compiled
-    """Add every pair's Gaussian weights to the sums of both its points, at every scale.
+                        supports2, inverse_two_var):  # pragma: no cover - compiled
+    """One chunk's share of every point's Gaussian sums, each pair of points visited once.
 
     For each point ``q`` of ``start..stop`` (grid order) and each grid point ``k > q``
-    within ``sqrt(supports2[s])``: ``w = exp(-d² · inverse_two_var[s])`` is added to
-    ``weight_sums[q, s]`` and ``weight_sums[k, s]``, ``w f_k`` to ``value_sums[q, s]`` and
-    ``w f_q`` to ``value_sums[k, s]``; ``q`` itself adds ``1`` and ``f_q`` to its own
-    row (supports ascending; ``grid_values`` and the sums in the grid's point order).
-    Each distance and weight is computed once, for the pair.
+    within ``sqrt(supports2[s])``: ``w = exp(-d² · inverse_two_var[s])`` is added to the
+    weight sums of ``q`` and ``k``, ``w f_k`` to ``q``'s value sum and ``w f_q`` to
+    ``k``'s; ``q`` itself adds ``1`` and ``f_q`` (supports ascending, ``grid_values`` in
+    the grid's point order).
+
+    Returns
+    -------
+    weight_sums, value_sums : (R, S) float64 arrays
+        Rows ``start .. start + R`` of the grid order: the chunk's rows and the later
+        rows its points reach.
     """
     lo = np.empty(3, np.int64)
     hi = np.empty(3, np.int64)
     n_scales = supports2.shape[0]
     widest = supports2[n_scales - 1]
     reach = np.sqrt(widest)
+    end = stop
+    for q in range(start, stop):
+        _cell_bounds(grid_points[q], reach, origin, dims, cell, lo, hi)
+        last_key = (hi[0] * dims[1] + hi[1]) * dims[2] + hi[2] + 1
+        end = max(end, _first_point(keys, table, last_key))
+    weight_sums = np.zeros((end - start, n_scales))
+    value_sums = np.zeros((end - start, n_scales))
     for q in range(start, stop):
         own = grid_values[q]
+        row = q - start
         qx, qy, qz = grid_points[q, 0], grid_points[q, 1], grid_points[q, 2]
         for s in range(n_scales):
-            weight_sums[q, s] += 1.0
-            value_sums[q, s] += own
+            weight_sums[row, s] += 1.0
+            value_sums[row, s] += own
         _cell_bounds(grid_points[q], reach, origin, dims, cell, lo, hi)
         for cx in range(lo[0], hi[0] + 1):
             for cy in range(lo[1], hi[1] + 1):
@@ -203,14 +222,16 @@ def _gaussian_pair_sums(grid_points, grid_values, keys, table, origin, dims, cel
                     if d2 > widest:
                         continue
                     other = grid_values[k]
+                    column = k - start
                     for s in range(n_scales - 1, -1, -1):
                         if d2 > supports2[s]:
                             break
                         weight = np.exp(-d2 * inverse_two_var[s])
-                        weight_sums[q, s] += weight
-                        value_sums[q, s] += weight * other
-                        weight_sums[k, s] += weight
-                        value_sums[k, s] += weight * own
+                        weight_sums[row, s] += weight
+                        value_sums[row, s] += weight * other
+                        weight_sums[column, s] += weight
+                        value_sums[column, s] += weight * own
+    return weight_sums, value_sums
 
 
 def gaussian_weighted_averages(
@@ -254,20 +275,24 @@ def gaussian_weighted_averages(
     supports2 = supports**2
     inverse_two_var = 1.0 / (2 * sigmas[ascending] ** 2)
 
-    def block(start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
-        # a block adds to the rows of points outside it too: sums of its own
-        weight_sums = np.zeros((len(points), len(sigmas)))
-        value_sums = np.zeros((len(points), len(sigmas)))
-        _gaussian_pair_sums(grid.points, grid_values, grid.keys, grid.table, grid.origin,
-                            grid.dims, grid.cell, start, stop, supports2, inverse_two_var,
-                            weight_sums, value_sums)
-        return weight_sums, value_sums
+    # chunks fixed by the number of points, not of threads: each chunk's sums, added in
+    # chunk order, make the same map for any number of threads
+    n = len(points)
+    chunks = np.linspace(0, n, min(MAX_CHUNKS, max(1, n // MIN_ROWS_PER_CHUNK)) + 1)
+    chunks = chunks.round().astype(np.int64)
 
-    parts = over_row_blocks(len(points), block)
-    weight_sums, value_sums = parts[0]
-    for block_weights, block_values in parts[1:]:
-        weight_sums += block_weights
-        value_sums += block_values
+    def block(start: int, stop: int) -> list[tuple[int, np.ndarray, np.ndarray]]:
+        return [(int(first), *_gaussian_pair_sums(
+                    grid.points, grid_values, grid.keys, grid.table, grid.origin, grid.dims,
+                    grid.cell, first, last, supports2, inverse_two_var))
+                for first, last in itertools.pairwise(chunks) if start <= first < stop]
+
+    weight_sums = np.zeros((n, len(sigmas)))
+    value_sums = np.zeros((n, len(sigmas)))
+    for part in over_row_blocks(n, block):
+        for first, chunk_weights, chunk_values in part:
+            weight_sums[first:first + len(chunk_weights)] += chunk_weights
+            value_sums[first:first + len(chunk_values)] += chunk_values
     averages = np.empty_like(weight_sums)
     averages[grid.order[:, None], ascending[None, :]] = value_sums / weight_sums
     return averages
