@@ -2,13 +2,18 @@
 
 The method names (``METHODS``, ``make_method``, ...) load on first use
 (PEP 562), so that importing the geometry layer alone (``saliency.geometry``,
-as :mod:`metrics` does for surface areas) imports no saliency method.
+as :mod:`metrics` does for surface areas) imports no saliency method. The
+numba kernels' cache folder is set first (:mod:`saliency._kernel_cache`).
 """
 
 from __future__ import annotations
 
 import importlib
 from typing import Any
+
+from saliency import _kernel_cache
+
+_kernel_cache.configure()  # before any kernel is defined: numba picks its cache folder then
 
 _EXPORTS = {
     "METHODS": "saliency.registry",

@@ -23,14 +23,7 @@ import numpy as np
 
 from datasets.io import atomic_write
 from datasets.io.storage import cache_home
-
-
-def _sources_hash(folder: Path) -> str:
-    digest = hashlib.sha256()
-    for source in sorted(folder.rglob("*.py")):
-        digest.update(source.relative_to(folder).as_posix().encode())
-        digest.update(source.read_bytes())
-    return digest.hexdigest()[:12]
+from saliency._kernel_cache import sources_hash
 
 
 def code_version(obj: object) -> str:
@@ -39,15 +32,16 @@ def code_version(obj: object) -> str:
     ``obj`` is a class or function (a method class, ``metrics.human_one_vs_all``).
     Any edit of a method or of the shared code it uses (geometry, FPFH, ...)
     changes it, so cached maps never outlive the code that made them; edits
-    elsewhere (metrics, datasets, reports) leave it unchanged. Computed once
-    per package and process.
+    elsewhere (metrics, datasets, reports) leave it unchanged. For
+    ``saliency/`` it also names the folder of the compiled numba kernels
+    (:mod:`saliency._kernel_cache`).
     """
     module = inspect.getmodule(obj)
     path = getattr(module, "__file__", None)
     if path is None:
         return "unknown"
     package = sys.modules.get(module.__name__.split(".")[0])
-    return _sources_hash(Path(getattr(package, "__file__", None) or path).parent)
+    return sources_hash(Path(getattr(package, "__file__", None) or path).parent)
 
 
 def cache_key(method: str, params: dict[str, Any], model_hash: str, code: str = "") -> str:
