@@ -251,6 +251,14 @@ class Dataset:
     def describe(self) -> str:
         return f"{self.name}: {len(self)} models in {len(self.classes)} classes"
 
+    def cached_checksum(self) -> str:
+        """:meth:`checksum`, computed once per dataset object **[choice]**: a run reads its
+        dataset as it is when the run starts (``pcsal reproduce`` checks it once for its main
+        run and its sweep, not once each); build a new dataset to see files changed since."""
+        if "_checksum" not in self.__dict__:
+            self.__dict__["_checksum"] = self.checksum()
+        return self.__dict__["_checksum"]
+
     def checksum(self) -> str:
         """A short hash identifying the dataset's content (for manifests and caches)."""
         digest = hashlib.sha256()

@@ -120,10 +120,17 @@ def test_sweep_grid_errors(argv, message, cli_dirs, capsys):
     assert message in capsys.readouterr().err
 
 
-def test_reproduce_on_one_model(tmp_path, cli_dirs, capsys):
+def test_reproduce_on_one_model(tmp_path, cli_dirs, capsys, monkeypatch):
+    from datasets.model import Dataset
+
+    checksums = []
+    original = Dataset.checksum
+    monkeypatch.setattr(Dataset, "checksum",
+                        lambda self: checksums.append(self.name) or original(self))
     argv = ["reproduce", "--models", ONE_MODEL, "--methods", "scs,rs,hs", "--quiet",
             "--no-history", *cli_dirs]
     assert main(argv) == 0
+    assert len(checksums) == 1  # one dataset for the main run and the sweep, checked once
     index = tmp_path / "runs" / "reproduce" / "report" / "index.md"
     text = index.read_text()
     assert "## Table 1" in text and "`hs`" in text

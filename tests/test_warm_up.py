@@ -66,3 +66,21 @@ def test_runner_records_compile_seconds_and_keeps_them_on_resume(fresh, tmp_path
                   progress=False)  # nothing left to compute
     assert json.loads((tmp_path / "run" / "manifest.json").read_text())[
         "compile_seconds"] == first
+
+
+def test_warm_up_in_workers_compiles_there_not_here(fresh):
+    assert module.warm_up_in_workers(parse_spec_list("rs,uniform,hs"), jobs=2) >= 0.0
+    assert module._warmed == set()  # the parent ran nothing: the workers did
+    assert module.warm_up_in_workers(parse_spec_list("rs"), jobs=1) >= 0.0
+    assert module._warmed == {"rs"}  # one job: here, as warm_up
+
+
+def test_joblib_workers_never_outnumber_the_models():
+    from joblib import cpu_count
+
+    from benchmarks.runs.runner import _joblib_workers
+
+    assert _joblib_workers(4, 2) == 2
+    assert _joblib_workers(2, 24) == 2
+    assert _joblib_workers(-1, 1000) == cpu_count()
+    assert _joblib_workers(2, 0) == 1  # nothing to compute: still a valid worker count

@@ -56,11 +56,12 @@ def add_dataset_options(parser: argparse.ArgumentParser) -> None:
 def add_execution_options(
     parser: argparse.ArgumentParser, *, history: bool = True,
     seed_help: str = "seed of the metrics and of methods' seed parameter (default 0)",
+    default_jobs: int = 1,
 ) -> None:
     """The execution options of every command that runs methods on a dataset.
 
     ``history``: also ``--history`` / ``--no-history`` (runs that append to
-    the history of scores).
+    the history of scores). ``default_jobs``: ``--jobs`` when not given.
     """
     group = parser.add_argument_group("execution")
     group.add_argument("--name", metavar="RUN",
@@ -68,7 +69,9 @@ def add_execution_options(
     group.add_argument("--runs-dir", type=Path, default=RUNS_DIR,
                        help=f"where run folders go (default {RUNS_DIR})")
     group.add_argument("--seed", type=int, default=0, help=seed_help)
-    group.add_argument("--jobs", type=int, default=1, help="parallel workers, -1 = all cores")
+    group.add_argument("--jobs", type=int, default=default_jobs,
+                       help="parallel workers, -1 = all cores (default "
+                            f"{'all cores' if default_jobs == -1 else default_jobs})")
     group.add_argument("--backend", choices=("joblib", "dask"), default="joblib",
                        help="joblib (default) or dask (needs --scheduler)")
     group.add_argument("--scheduler", metavar="ADDRESS",
@@ -144,16 +147,19 @@ def resolve_run(text: str, runs_dir: Path = RUNS_DIR) -> Path:
 
 
 def execute(args: argparse.Namespace, specs: list[MethodSpec], name: str,
-             extra_manifest: dict[str, Any] | None = None, history: bool = True):
+             extra_manifest: dict[str, Any] | None = None, history: bool = True,
+             dataset=None):
     """Run ``specs`` with the dataset and execution options of ``args``; print the summary.
 
     The run's lines go to the history unless ``--no-history`` or ``history=False``.
+    ``dataset``: the one ``args`` names, when the caller has built it already
+    (``pcsal reproduce``'s runs share one, so its checksum is computed once).
     """
     from benchmarks.reporting.history import append_history
     from benchmarks.runs.runner import load_run, run_benchmark
 
     options = dataset_options(args)
-    dataset = make_dataset(args.dataset, options)
+    dataset = dataset if dataset is not None else make_dataset(args.dataset, options)
     cache = MapCache(args.cache_dir, enabled=not args.no_cache)
     start = time.perf_counter()
     summary = run_benchmark(

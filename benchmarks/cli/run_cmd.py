@@ -65,7 +65,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     specs = parse_spec_list(args.methods) if args.methods else reproduce_methods(dataset)
     kind = args.dataset.split(":", 1)[0]
     base = args.name or ("reproduce" if kind == "synthetic" else f"reproduce-{kind}")
-    run, summary = execute(args, specs, base)
+    run, summary = execute(args, specs, base, dataset=dataset)
     failures = len(summary.failures)
     links = []
     if not args.no_sweep and "scs" in available_methods():
@@ -73,6 +73,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             args, lam_fusion_specs("scs", SWEEP_LAMS, SWEEP_FUSIONS), f"{base}-sweep",
             extra_manifest={"sweep": {"lam": SWEEP_LAMS, "fusion": SWEEP_FUSIONS}},
             history=False,  # 30 variants of scs: the main run's lines are the headline
+            dataset=dataset,
         )
         failures += len(sweep_summary.failures)
         sweep_index = write_report(sweep_run)
@@ -118,5 +119,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_metric_options(reproduce)
     reproduce.add_argument("--no-qualitative", action="store_true",
                            help="skip the rendered map grids")
-    add_execution_options(reproduce)
+    # the main job uses the machine: all cores, one worker per model at most **[choice]**
+    add_execution_options(reproduce, default_jobs=-1)
     reproduce.set_defaults(func=cmd_reproduce)

@@ -41,7 +41,7 @@ import metrics
 from benchmarks.runs.cache import MapCache, cache_key, code_version
 from benchmarks.runs.manifest import build_manifest, read_manifest, write_manifest
 from benchmarks.runs.specs import GOLD, HUMAN, MethodSpec
-from benchmarks.runs.warm_up import warm_up
+from benchmarks.runs.warm_up import warm_up, warm_up_in_workers
 from datasets.io import InputError, atomic_write, read_val
 from datasets.model import Dataset, Model
 from metrics.surface import WEIGHTINGS, Weighting
@@ -453,6 +453,14 @@ def compute_reference(dataset: Dataset, model_ids: Iterable[str]) -> np.ndarray:
     return np.asarray(metrics.reference_histogram(truths), dtype=np.float64)
 
 
+def _joblib_workers(jobs: int, n_tasks: int) -> int:
+    """Workers for ``n_tasks`` models: ``jobs`` (-1: every core), no more than the models
+    (each worker imports the packages and loads the kernels), at least one."""
+    from joblib import effective_n_jobs
+
+    return max(1, min(effective_n_jobs(jobs), n_tasks))
+
+
 def _outcomes(tasks: list[ModelTask], jobs: int, backend: str,
               scheduler: str | None) -> Iterator[ModelOutcome]:
     if backend == "dask":
@@ -595,7 +603,7 @@ def run_benchmark(
     if not scored and human:
         raise ValueError(f"method {human[0]}: dataset {dataset.name!r} has no ground truth")
     _check_specs(dataset, specs, dataset.load(ids[0]), ids)
-    checksum = dataset.checksum()
+    checksum = dataset.cached_checksum()
     previous = read_manifest(run_dir) if (run_dir / "manifest.json").exists() else None
     if previous is not None and previous["dataset"]["checksum"] != checksum:
         raise ValueError(
@@ -644,10 +652,15 @@ def run_benchmark(
             tasks.append(ModelTask(dataset, model_id, pending, reference, seed,
                                    str(cache.root), cache.enabled, tuple(chosen_metrics),
                                    weighting))
-    # compile the kernels once, here, before the workers start (they load them from numba's
-    # cache), and keep that time out of every model's seconds; a resumed run with nothing
-    # left to compute keeps the time of the run that compiled
-    if tasks:
+    # compile the kernels once before the models (in the joblib workers, each its own
+    # methods, or here for dask; later workers load them from numba's cache), and keep that
+    # time out of every model's seconds; a resumed run with nothing left to compute keeps the
+    # time of the run that compiled
+    if backend == "joblib":
+        jobs = _joblib_workers(jobs, len(tasks))
+    if tasks and backend == "joblib":
+        manifest["compile_seconds"] = round(warm_up_in_workers(specs, jobs), 2)
+    elif tasks:
         manifest["compile_seconds"] = round(warm_up(specs), 2)
     elif previous is not None and "compile_seconds" in previous:
         manifest["compile_seconds"] = previous["compile_seconds"]

@@ -9,7 +9,11 @@ same kernels at once. :func:`warm_up` runs every method once on a small mesh:
 the runner calls it in the parent before fanning out (so that the kernels are
 compiled once and cached, and the time is recorded apart, as the manifest's
 ``compile_seconds``), and again in each worker before its first model, where
-it only loads them from the cache.
+it only loads them from the cache. With several joblib workers,
+:func:`warm_up_in_workers` compiles in the workers themselves, each taking
+the next method as it frees (so two cores compile different kernels at once,
+and a kernel one worker has cached is loaded, not compiled, by the other).
+The cache's folder is :mod:`saliency._kernel_cache`'s.
 """
 
 from __future__ import annotations
@@ -31,6 +35,12 @@ WARM_UP_SUBDIVISIONS = 3
 #: only the package's own methods are warmed up **[choice]**: they hold the numba kernels,
 #: and a method registered from elsewhere (a user's, a test's) is not run an extra time
 OWN_PACKAGE = "saliency."
+
+#: methods the workers warm up first, in this order **[choice]**: the two whose kernels take
+#: longest to compile and share fewest (measured alone from an empty cache: scs 36 s and
+#: leifman 30 s of CPU, 8 % of leifman's in common), so two workers start apart; the others
+#: share scs's geometry kernels and mostly load them from the cache by the time they run
+FIRST_IN_WORKERS = ("scs", "leifman")
 
 # methods already run in this process: once per method **[choice]**, with the parameters of
 # its first spec (numba compiles per argument type, which parameter values do not change;
@@ -79,4 +89,30 @@ def warm_up(specs: Sequence[MethodSpec]) -> float:
             method.compute(vertices, faces)
         except Exception:  # the models themselves will report it
             continue
+    return time.perf_counter() - start
+
+
+def warm_up_in_workers(specs: Sequence[MethodSpec], jobs: int) -> float:
+    """:func:`warm_up` spread over ``jobs`` joblib workers, one method at a time; the seconds.
+
+    The methods go out one by one, each to the next free worker,
+    :data:`FIRST_IN_WORKERS` first, then in the order of ``specs``; every
+    worker warms what it is given and caches it, and
+    the models that follow, on the same reusable workers, load the rest. The
+    parent compiles nothing. ``jobs`` 1 is :func:`warm_up` here.
+
+    Returns
+    -------
+    float
+        Wall-clock seconds until every worker is done.
+    """
+    if jobs == 1:
+        return warm_up(specs)
+    from joblib import Parallel, delayed
+
+    start = time.perf_counter()
+    methods = {spec.name: spec for spec in specs if spec.kind == "method"}
+    order = sorted(methods, key=lambda name: (*FIRST_IN_WORKERS, name).index(name))
+    Parallel(n_jobs=jobs, batch_size=1, pre_dispatch="n_jobs")(
+        delayed(warm_up)([methods[name]]) for name in order)
     return time.perf_counter() - start
