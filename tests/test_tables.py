@@ -20,7 +20,7 @@ from benchmarks.reporting.tables import (
     write_table,
 )
 from benchmarks.runs.cache import MapCache
-from benchmarks.runs.runner import load_run, run_benchmark
+from benchmarks.runs.runner import load_run, model_file_stem, run_benchmark
 from benchmarks.runs.specs import parse_spec_list
 from tests.benchmark_fixtures import TinyDataset, instrumented_methods  # noqa: F401
 
@@ -187,6 +187,30 @@ def test_map_agreement_is_the_median_per_model_correlation(tiny_run):
     assert table.loc["height", "rs"] == pytest.approx(expected, abs=1e-12)
     # a monotone transform of the same map agrees more than a random map does
     assert table.loc["height", "height:power=4"] > abs(table.loc["height", "rs"])
+
+
+def test_map_agreement_is_reused_until_a_map_changes(tiny_run, tmp_path, monkeypatch):
+    import importlib
+
+    lcc_module = importlib.import_module("metrics.lcc")  # ``metrics.lcc`` is also a function
+    monkeypatch.setenv("PCSAL_CACHE_DIR", str(tmp_path / "records"))
+    first = map_agreement(tiny_run)
+    assert list((tmp_path / "records" / "tables").glob("*.json"))
+    calls = []
+    original = lcc_module.pairwise_lcc
+    monkeypatch.setattr(lcc_module, "pairwise_lcc",
+                        lambda maps: calls.append(1) or original(maps))
+    again = map_agreement(tiny_run)
+    assert calls == []  # nothing recomputed
+    pd.testing.assert_frame_equal(again, first)  # exactly the same floats and labels
+    for model in tiny_run.model_ids:  # now rs is height's map
+        maps = tiny_run.vertex_maps(model)
+        maps["rs"] = maps["height"]
+        np.savez_compressed(tiny_run.path / "maps" / f"{model_file_stem(model)}.npz",
+                            **{label: m.astype(np.float32) for label, m in maps.items()})
+    changed = map_agreement(tiny_run)
+    assert calls  # recomputed from the new maps
+    assert changed.loc["height", "rs"] == pytest.approx(1.0) != first.loc["height", "rs"]
 
 
 def test_figures_are_byte_identical_on_a_rerun(tiny_run, tmp_path):

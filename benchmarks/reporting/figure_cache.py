@@ -12,7 +12,10 @@ written under that key in ``<map cache>/figures/`` (``$PCSAL_CACHE_DIR``, see
 :func:`datasets.io.storage.cache_home`). A later call with the same key
 whose files still hold those bytes returns their paths without drawing.
 :func:`reused_files` is the same for any drawing keyed by its caller (the
-report's qualitative grids, keyed on the run's maps).
+report's qualitative grids, keyed on the run's maps). :func:`reused_table`
+does the same for a table computed from a run's stored maps (the agreement
+between maps: every pair of maps of every model correlated), which a resumed
+run would otherwise recompute from the same files.
 **[choice]** The record lives in the user's cache, not in the report folder,
 so reports stay exactly what they were.
 """
@@ -29,6 +32,8 @@ from pathlib import Path
 from typing import Any
 
 import matplotlib
+import numpy as np
+import pandas as pd
 
 from benchmarks.runs.manifest import read_manifest
 from datasets.io import write_json
@@ -64,6 +69,13 @@ def figure_key(plot: PlotFunction, args: tuple, kwargs: dict[str, Any]) -> str:
     return digest.hexdigest()
 
 
+def _stored_maps(digest: Any, run_dir: Path) -> None:
+    """Feed the names and bytes of the run's stored maps (``maps/*.npz``) to ``digest``."""
+    for path in sorted((Path(run_dir) / "maps").glob("*.npz")):
+        digest.update(path.name.encode())
+        digest.update(hashlib.sha256(path.read_bytes()).digest())
+
+
 def qualitative_key(run_dir: Path, model_ids: Sequence[str] | None) -> str:
     """sha256 of what a run's qualitative grids depend on.
 
@@ -76,10 +88,40 @@ def qualitative_key(run_dir: Path, model_ids: Sequence[str] | None) -> str:
         [manifest["dataset"]["checksum"], manifest.get("methods"),
          None if model_ids is None else list(model_ids)], default=str).encode())
     _drawing_code(digest, ("benchmarks.figures.qualitative", "benchmarks.figures.render"))
-    for path in sorted((Path(run_dir) / "maps").glob("*.npz")):
-        digest.update(path.name.encode())
-        digest.update(hashlib.sha256(path.read_bytes()).digest())
+    _stored_maps(digest, run_dir)
     return digest.hexdigest()
+
+
+def maps_table_key(run_dir: Path, name: str, labels: Sequence[str], model_ids: Sequence[str],
+                   module_names: tuple[str, ...]) -> str:
+    """sha256 of what table ``name`` of a run's maps depends on: the stored maps (bytes),
+    the method ``labels`` and ``model_ids`` in their order, and the sources of
+    ``module_names`` (the code that computes it)."""
+    digest = hashlib.sha256(json.dumps([name, list(labels), list(model_ids)]).encode())
+    for module_name in module_names:
+        digest.update(_source_digest(module_name).encode())
+    _stored_maps(digest, run_dir)
+    return digest.hexdigest()
+
+
+def reused_table(key: str, compute: Callable[[], pd.DataFrame]) -> pd.DataFrame:
+    """``compute()``, or the float table recorded for ``key`` (exactly: floats as JSON reprs).
+
+    ``key`` must identify everything the table depends on
+    (:func:`maps_table_key`); the table has float cells and string labels.
+    """
+    record = cache_home() / "tables" / f"{key}.json"
+    if record.is_file():
+        stored = json.loads(record.read_text())
+        table = pd.DataFrame(stored["data"], index=stored["index"], columns=stored["columns"],
+                             dtype=np.float64)
+        table.index.name = stored["index_name"]
+        return table
+    table = compute()
+    write_json(record, {"index": list(table.index), "columns": list(table.columns),
+                        "index_name": table.index.name,
+                        "data": table.to_numpy(dtype=np.float64).tolist()})
+    return table
 
 
 def reused_files(key: str, folder: Path, draw: Callable[[], list[Path]]) -> list[Path]:

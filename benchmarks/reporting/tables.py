@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 from scipy.stats import ranksums
 
+from benchmarks.reporting.figure_cache import maps_table_key, reused_table
 from benchmarks.reporting.published import AVERAGE, published_columns, shrec_class_order
 from benchmarks.runs.runner import LoadedRun
 from datasets.io import atomic_write
@@ -238,7 +239,15 @@ def map_agreement(run: LoadedRun) -> pd.DataFrame:
     -------
     DataFrame, methods x methods (labels with a stored map, in run order),
     1 on the diagonal; empty when fewer than two methods stored maps.
+    Recomputed only when the run's stored maps, methods or models, or this
+    code, changed since the last time (:func:`benchmarks.reporting.figure_cache.reused_table`).
     """
+    key = maps_table_key(run.path, "map_agreement", run.methods, run.model_ids,
+                         (__name__, "metrics.lcc"))
+    return reused_table(key, lambda: _map_agreement(run))
+
+
+def _map_agreement(run: LoadedRun) -> pd.DataFrame:
     from metrics.lcc import pairwise_lcc
 
     per_pair: dict[tuple[str, str], list[float]] = {}
