@@ -59,8 +59,12 @@ The salient vertices are available for *tests* through
 from __future__ import annotations
 
 import functools
+import hashlib
+import json
+import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import trimesh
@@ -68,6 +72,8 @@ from scipy import sparse
 from scipy.sparse import csgraph
 from scipy.spatial.transform import Rotation
 
+from datasets.io import atomic_write
+from datasets.io.storage import data_home
 from datasets.model import Dataset, Model
 from metrics.ground_truth import saliency_from_points
 from saliency.geometry import triangle_areas, vertex_areas
@@ -301,9 +307,7 @@ def _shape(seed: int, class_name: str, index: int) -> SyntheticShape:
     return _place(GENERATORS[class_name](index, rng), rng)
 
 
-@functools.lru_cache(maxsize=256)
-def _generate(seed: int, class_name: str, index: int, n_participants: int) -> _GeneratedModel:
-    """One model, generated once per process (deterministic in its arguments)."""
+def _generate_now(seed: int, class_name: str, index: int, n_participants: int) -> _GeneratedModel:
     shape = _shape(seed, class_name, index)
     rng = np.random.default_rng(_streams(seed, class_name, index)[1])
     participants = simulate_participants(shape, n_participants, rng)
@@ -311,8 +315,71 @@ def _generate(seed: int, class_name: str, index: int, n_participants: int) -> _G
     return _GeneratedModel(shape, tuple(participants), np.asarray(ground_truth, dtype=np.float64))
 
 
+@functools.cache
+def _generator_code() -> str:
+    """Hash of what a generated model depends on besides its arguments: the sources of
+    ``datasets``, ``metrics`` (the ground-truth map) and ``saliency`` (areas), and the
+    versions of numpy (the random streams), scipy and trimesh (the base meshes)."""
+    import scipy
+
+    from saliency._kernel_cache import sources_hash
+
+    root = Path(__file__).resolve().parents[1]
+    parts = [sources_hash(root / name) for name in ("datasets", "metrics", "saliency")]
+    return "-".join([*parts, np.__version__, scipy.__version__, trimesh.__version__])
+
+
+def generated_path(seed: int, class_name: str, index: int, n_participants: int) -> Path:
+    """Where a generated model is kept: ``data_home()/synthetic/<sha256 of its arguments and
+    of the generating code>.npz``."""
+    key = json.dumps([seed, class_name, index, n_participants, _generator_code()])
+    return data_home() / "synthetic" / f"{hashlib.sha256(key.encode()).hexdigest()}.npz"
+
+
+def _save_generated(path: Path, model: _GeneratedModel) -> None:
+    participants = model.participants
+    with atomic_write(path, "wb") as handle:
+        np.savez(handle, vertices=model.shape.vertices, faces=model.shape.faces,
+                 salient=model.shape.salient, ground_truth=model.ground_truth,
+                 selected=np.concatenate(participants) if participants else np.empty(0, np.int64),
+                 counts=np.array([len(p) for p in participants], dtype=np.int64))
+
+
+def _load_generated(path: Path) -> _GeneratedModel:
+    with np.load(path) as stored:
+        shape = SyntheticShape(stored["vertices"], stored["faces"], stored["salient"])
+        ends = np.cumsum(stored["counts"])
+        selected = stored["selected"]
+        participants = tuple(selected[end - count:end]
+                             for end, count in zip(ends, stored["counts"], strict=True))
+        return _GeneratedModel(shape, participants, stored["ground_truth"])
+
+
+@functools.lru_cache(maxsize=256)
+def _generate(seed: int, class_name: str, index: int, n_participants: int) -> _GeneratedModel:
+    """One model, generated once per machine and code (deterministic in its arguments).
+
+    Kept in :func:`generated_path` **[choice]**: the participants' geodesic
+    ground truth costs more than reading it back, in every process that loads
+    the model (a run's parent and each of its workers, every rerun); a file
+    that cannot be read is generated again and replaced. Kept per process too.
+    """
+    path = generated_path(seed, class_name, index, n_participants)
+    if path.is_file():
+        try:
+            return _load_generated(path)
+        except (OSError, ValueError, KeyError, zipfile.BadZipFile):
+            pass
+    model = _generate_now(seed, class_name, index, n_participants)
+    try:
+        _save_generated(path, model)
+    except OSError:  # a read-only cache: generate every time
+        pass
+    return model
+
+
 class SyntheticDataset(Dataset):
-    """The synthetic benchmark: 6 classes x 4 models, generated lazily and cached per process.
+    """The synthetic benchmark: 6 classes x 4 models, generated lazily and kept on disk.
 
     Parameters
     ----------

@@ -112,3 +112,38 @@ def test_errors():
         get_dataset("synthetic:size=3")
     with pytest.raises(ValueError, match="seed must be an integer"):
         get_dataset("synthetic:seed=x")
+
+
+def test_generated_models_are_kept_on_disk_exactly(tmp_path, monkeypatch):
+    monkeypatch.setenv("PCSAL_DATA_DIR", str(tmp_path))
+    generated = synthetic_module._generate_now(0, "creature", 1, 24)  # creature_2, no disk
+    synthetic_module._generate.cache_clear()
+    get_dataset("synthetic").load("creature_2")  # generates and keeps it
+    path = synthetic_module.generated_path(0, "creature", 1, 24)
+    assert path.is_file() and path.parent == tmp_path / "synthetic"
+    assert synthetic_module.generated_path(0, "creature", 1, 12) != path  # other arguments
+    made = []
+    original = synthetic_module.simulate_participants
+    monkeypatch.setattr(synthetic_module, "simulate_participants",
+                        lambda *args: made.append(1) or original(*args))
+
+    def reloaded():
+        synthetic_module._generate.cache_clear()
+        return get_dataset("synthetic").load("creature_2")
+
+    model = reloaded()
+    assert made == []  # read back, not generated
+    np.testing.assert_array_equal(model.vertices, generated.shape.vertices)
+    np.testing.assert_array_equal(model.faces, generated.shape.faces)
+    np.testing.assert_array_equal(model.ground_truth, generated.ground_truth)
+    assert model.vertices.dtype == np.float64 and model.faces.dtype == generated.shape.faces.dtype
+    assert len(model.participants) == len(generated.participants) == 24
+    for ours, theirs in zip(model.participants, generated.participants, strict=True):
+        np.testing.assert_array_equal(ours, theirs)
+        assert ours.dtype == theirs.dtype
+    path.write_bytes(b"not an npz")  # a damaged file is generated again and replaced
+    again = reloaded()
+    assert made == [1]
+    np.testing.assert_array_equal(again.ground_truth, generated.ground_truth)
+    assert reloaded() is not None and made == [1]
+    synthetic_module._generate.cache_clear()  # later tests generate under their own settings

@@ -36,11 +36,13 @@ WARM_UP_SUBDIVISIONS = 3
 #: and a method registered from elsewhere (a user's, a test's) is not run an extra time
 OWN_PACKAGE = "saliency."
 
-#: methods the workers warm up first, in this order **[choice]**: the two whose kernels take
-#: longest to compile and share fewest (measured alone from an empty cache: scs 36 s and
-#: leifman 30 s of CPU, 8 % of leifman's in common), so two workers start apart; the others
-#: share scs's geometry kernels and mostly load them from the cache by the time they run
-FIRST_IN_WORKERS = ("scs", "leifman")
+#: methods warmed up in one worker each, one after the other, before any other method is
+#: handed out **[choice]**, from a measurement of the kernels compiled from an empty cache:
+#: scs (36 s of CPU alone) and leifman (30 s) share 8 % of their compile time, so two workers
+#: start apart; cs and lee mostly reuse scs's geometry kernels, ls reuses leifman's
+#: distinctness kernel (handed to the other worker while leifman still compiled it, ls
+#: compiled it again: 21 s instead of 2 s), and liu balances the two (about 40 s each)
+WORKER_CHAINS = (("scs", "cs", "lee"), ("leifman", "ls", "liu"))
 
 # methods already run in this process: once per method **[choice]**, with the parameters of
 # its first spec (numba compiles per argument type, which parameter values do not change;
@@ -95,9 +97,9 @@ def warm_up(specs: Sequence[MethodSpec]) -> float:
 def warm_up_in_workers(specs: Sequence[MethodSpec], jobs: int) -> float:
     """:func:`warm_up` spread over ``jobs`` joblib workers, one method at a time; the seconds.
 
-    The methods go out one by one, each to the next free worker,
-    :data:`FIRST_IN_WORKERS` first, then in the order of ``specs``; every
-    worker warms what it is given and caches it, and
+    Each chain of :data:`WORKER_CHAINS` (its methods among ``specs``) goes to
+    one worker, then every other method, one by one, to the next free worker;
+    every worker warms what it is given and caches it, and
     the models that follow, on the same reusable workers, load the rest. The
     parent compiles nothing. ``jobs`` 1 is :func:`warm_up` here.
 
@@ -112,7 +114,10 @@ def warm_up_in_workers(specs: Sequence[MethodSpec], jobs: int) -> float:
 
     start = time.perf_counter()
     methods = {spec.name: spec for spec in specs if spec.kind == "method"}
-    order = sorted(methods, key=lambda name: (*FIRST_IN_WORKERS, name).index(name))
+    chains = [[methods[name] for name in chain if name in methods] for chain in WORKER_CHAINS]
+    chained = {spec.name for chain in chains for spec in chain}
+    batches = [chain for chain in chains if chain]
+    batches += [[spec] for name, spec in methods.items() if name not in chained]
     Parallel(n_jobs=jobs, batch_size=1, pre_dispatch="n_jobs")(
-        delayed(warm_up)([methods[name]]) for name in order)
+        delayed(warm_up)(batch) for batch in batches)
     return time.perf_counter() - start
