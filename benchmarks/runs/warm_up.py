@@ -9,7 +9,11 @@ same kernels at once. :func:`warm_up` runs every method once on a small mesh:
 the runner calls it in the parent before fanning out (so that the kernels are
 compiled once and cached, and the time is recorded apart, as the manifest's
 ``compile_seconds``), and again in each worker before its first model, where
-it only loads them from the cache.
+it only loads them from the cache. With several joblib workers,
+:func:`warm_up_in_workers` compiles in the workers themselves, each taking
+the next method as it frees (so two cores compile different kernels at once,
+and a kernel one worker has cached is loaded, not compiled, by the other).
+The cache's folder is :mod:`saliency._kernel_cache`'s.
 """
 
 from __future__ import annotations
@@ -31,6 +35,14 @@ WARM_UP_SUBDIVISIONS = 3
 #: only the package's own methods are warmed up **[choice]**: they hold the numba kernels,
 #: and a method registered from elsewhere (a user's, a test's) is not run an extra time
 OWN_PACKAGE = "saliency."
+
+#: methods warmed up in one worker each, one after the other, before any other method is
+#: handed out **[choice]**, from a measurement of the kernels compiled from an empty cache:
+#: scs (36 s of CPU alone) and leifman (30 s) share 8 % of their compile time, so two workers
+#: start apart; cs and lee mostly reuse scs's geometry kernels, ls reuses leifman's
+#: distinctness kernel (handed to the other worker while leifman still compiled it, ls
+#: compiled it again: 21 s instead of 2 s), and liu balances the two (about 40 s each)
+WORKER_CHAINS = (("scs", "cs", "lee"), ("leifman", "ls", "liu"))
 
 # methods already run in this process: once per method **[choice]**, with the parameters of
 # its first spec (numba compiles per argument type, which parameter values do not change;
@@ -79,4 +91,33 @@ def warm_up(specs: Sequence[MethodSpec]) -> float:
             method.compute(vertices, faces)
         except Exception:  # the models themselves will report it
             continue
+    return time.perf_counter() - start
+
+
+def warm_up_in_workers(specs: Sequence[MethodSpec], jobs: int) -> float:
+    """:func:`warm_up` spread over ``jobs`` joblib workers, one method at a time; the seconds.
+
+    Each chain of :data:`WORKER_CHAINS` (its methods among ``specs``) goes to
+    one worker, then every other method, one by one, to the next free worker;
+    every worker warms what it is given and caches it, and
+    the models that follow, on the same reusable workers, load the rest. The
+    parent compiles nothing. ``jobs`` 1 is :func:`warm_up` here.
+
+    Returns
+    -------
+    float
+        Wall-clock seconds until every worker is done.
+    """
+    if jobs == 1:
+        return warm_up(specs)
+    from joblib import Parallel, delayed
+
+    start = time.perf_counter()
+    methods = {spec.name: spec for spec in specs if spec.kind == "method"}
+    chains = [[methods[name] for name in chain if name in methods] for chain in WORKER_CHAINS]
+    chained = {spec.name for chain in chains for spec in chain}
+    batches = [chain for chain in chains if chain]
+    batches += [[spec] for name, spec in methods.items() if name not in chained]
+    Parallel(n_jobs=jobs, batch_size=1, pre_dispatch="n_jobs")(
+        delayed(warm_up)(batch) for batch in batches)
     return time.perf_counter() - start
