@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from saliency import make_method
-from saliency.peers._shtrom import ShtromSaliency, distinctness
+from saliency.peers._distinctness import distinctness
+from saliency.peers._shtrom import ShtromSaliency
 from tests.shapes import spiky_sphere
 
 

@@ -103,7 +103,8 @@ from saliency.geometry import (
     vertex_normals,
 )
 from saliency.params import Interval, ListOf, ParameterConstraints
-from saliency.peers._shtrom import _interpolate, distinctness
+from saliency.peers._distinctness import distinctness
+from saliency.peers._shtrom import _interpolate
 
 GRAPH_NEIGHBOURS = 8
 """Neighbours per point of the graph of a bare cloud."""

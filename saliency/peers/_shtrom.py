@@ -32,114 +32,16 @@ from __future__ import annotations
 from numbers import Integral, Real
 from typing import ClassVar
 
-import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
 from saliency.base import SaliencyMethod, minmax
-from saliency.geometry import ShapeGeometry, kernel_threads, over_row_blocks
+from saliency.geometry import ShapeGeometry, kernel_threads
 from saliency.params import Boolean, Interval, ParameterConstraints
+from saliency.peers._distinctness import distinctness
 
 HISTOGRAM_MASS = 300.0
 """Total of an FPFH (three sub-histograms of 100); descriptors are divided by it."""
-
-
-def distinctness(
-    points: np.ndarray,
-    descriptors: np.ndarray,
-    reference: np.ndarray,
-    n_similar: int,
-    alpha: float,
-    metric: str = "chi2",
-) -> np.ndarray:
-    """``1 - exp(-mean of the n_similar smallest d(p_i, p_j))`` over reference points ``j != i``.
-
-    ``d(p_i, p_j) = δ(h_i, h_j) / (1 + alpha |p_i - p_j|)``.
-    A numba kernel over blocks of query points in threads, each row on its
-    own (its ``n_similar`` smallest values summed in increasing order): the
-    same result for any number of threads.
-
-    Parameters
-    ----------
-    points : (N, 3) float array, in units of ``R``
-    descriptors : (N, D) float array (FPFH: D = 33)
-    reference : (M,) int array, indices of the reference points, M > n_similar
-    n_similar : int
-    alpha : float
-        Weight of the spatial distance.
-    metric : {"chi2", "euclidean"}
-        The descriptor distance ``δ``: chi-square (LS's histograms) or
-        Euclidean (Leifman et al.'s PCA-reduced spin images).
-
-    Returns
-    -------
-    (N,) float64 array in [0, 1)
-    """
-    if metric not in ("chi2", "euclidean"):
-        raise ValueError(f"metric: expected 'chi2' or 'euclidean', got {metric!r}")
-    points = np.ascontiguousarray(points, dtype=np.float64)
-    descriptors = np.ascontiguousarray(descriptors, dtype=np.float64)
-    reference = np.asarray(reference, dtype=np.int64)
-    # reference coordinates and histograms by column, so the kernel runs along the references
-    ref_points = np.ascontiguousarray(points[reference].T)
-    ref_descriptors = np.ascontiguousarray(descriptors[reference].T)
-    means = np.empty(len(points))
-    over_row_blocks(len(points), lambda start, stop: _mean_smallest_dissimilarities(
-        points, descriptors, start, stop, ref_points, ref_descriptors, reference,
-        float(alpha), int(n_similar), metric == "euclidean", means))
-    return 1.0 - np.exp(-means)
-
-
-@numba.njit(cache=True, nogil=True)
-def _mean_smallest_dissimilarities(
-    points, descriptors, start, stop, ref_points, ref_descriptors, reference, alpha, n_similar,
-    euclidean, out,
-):  # pragma: no cover - compiled
-    """Mean of the ``n_similar`` smallest ``δ(h_i, h_j) / (1 + alpha |p_i - p_j|)`` over
-    references ``j != i``, for queries ``start..stop-1``, into ``out[start:stop]``.
-
-    ``δ`` is the chi-square distance, or the Euclidean one when ``euclidean``.
-
-    ``ref_points`` (3, M) and ``ref_descriptors`` (33, M) hold the references
-    by column: the inner loops run along the references (and vectorise),
-    each pair's sums still taken in bin order.
-    """
-    m = reference.shape[0]
-    chi2 = np.empty(m)
-    gap = np.empty(m)
-    distance = np.empty(m)
-    for i in range(start, stop):
-        chi2[:] = 0.0
-        for k in range(descriptors.shape[1]):
-            h = descriptors[i, k]
-            row = ref_descriptors[k]
-            for j in range(m):
-                s = h + row[j]
-                d = h - row[j]
-                if euclidean:
-                    chi2[j] += d * d
-                else:
-                    # adding 0.0 to the non-negative sum leaves it as it is
-                    chi2[j] += d * d / s if s > 0.0 else 0.0
-        if euclidean:
-            for j in range(m):
-                chi2[j] = np.sqrt(chi2[j])
-        gap[:] = 0.0
-        for c in range(3):
-            p = points[i, c]
-            row = ref_points[c]
-            for j in range(m):
-                d = p - row[j]
-                gap[j] += d * d
-        for j in range(m):
-            distance[j] = chi2[j] / (1.0 + alpha * np.sqrt(gap[j]))
-            if reference[j] == i:
-                distance[j] = np.inf
-        smallest = np.sort(np.partition(distance, n_similar - 1)[:n_similar])
-        total = 0.0
-        for value in smallest:
-            total += value
-        out[i] = total / n_similar
 
 
 class ShtromSaliency(SaliencyMethod):
