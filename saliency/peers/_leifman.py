@@ -92,6 +92,7 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse import csgraph
 from scipy.spatial import ConvexHull, QhullError, cKDTree
+from threadpoolctl import threadpool_limits
 
 from saliency.base import SaliencyMethod, minmax
 from saliency.geometry import (
@@ -189,7 +190,7 @@ def geodesic_landmarks(
 
     Parameters
     ----------
-    graph : (N, N) connected csr graph of edge lengths
+    graph : (N, N) symmetric, connected csr graph of edge lengths
     start : int
         First landmark.
     n_landmarks : int
@@ -207,7 +208,9 @@ def geodesic_landmarks(
     nearest = np.full(n, np.inf)
     landmarks[0] = start
     for i in range(n_landmarks):  # one Dijkstra per landmark
-        distances[i] = csgraph.dijkstra(graph, directed=False, indices=landmarks[i])
+        # the graph is symmetric: as a directed one it gives the same distances, without
+        # the transposed copy an undirected search makes each call (~40 % of its time)
+        distances[i] = csgraph.dijkstra(graph, directed=True, indices=landmarks[i])
         np.minimum(nearest, distances[i], out=nearest)
         if i + 1 < n_landmarks:
             landmarks[i + 1] = np.argmax(nearest)
@@ -238,7 +241,9 @@ def landmark_mds(distances: np.ndarray, landmarks: np.ndarray, dim: int = 3) -> 
     n_land = len(landmarks)
     centring = np.eye(n_land) - 1.0 / n_land
     gram = -0.5 * centring @ among @ centring
-    values, vectors = np.linalg.eigh(gram)
+    # (L, L) with L = 32: BLAS threads cost more than they save (65 ms, not 1, on a busy machine)
+    with threadpool_limits(1, user_api="blas"):
+        values, vectors = np.linalg.eigh(gram)
     order = np.argsort(values)[::-1][:dim]
     values, vectors = values[order], vectors[:, order]
     keep = values > 1e-12 * max(values[0], 1e-300)
@@ -322,27 +327,64 @@ def association(
 
 
 # -------------------------------------------------------------- distinctness
+def farthest_point_sample(points: np.ndarray, start: int, n_samples: int) -> np.ndarray:
+    """(n_samples,) indices of a Euclidean farthest-point sample of ``points`` from ``start``.
+
+    Each next sample is the first point of largest squared distance to the
+    samples so far.
+    """
+    columns = np.ascontiguousarray(np.asarray(points, dtype=np.float64).T)
+    return _farthest_point_sample(columns[0], columns[1], columns[2], int(start), int(n_samples))
+
+
 @numba.njit(cache=True, nogil=True)
-def farthest_point_sample(points, start, n_samples):  # pragma: no cover - compiled
-    """(n_samples,) indices of a Euclidean farthest-point sample of ``points`` from ``start``."""
-    n = len(points)
+def _farthest_point_sample(x, y, z, start, n_samples):  # pragma: no cover - compiled
+    """:func:`farthest_point_sample` on the coordinates by column (the loops vectorise)."""
+    n = x.shape[0]
     out = np.empty(n_samples, dtype=np.int64)
     nearest = np.full(n, np.inf)
     current = start
     for s in range(n_samples):
         out[s] = current
-        best, best_gap = 0, -1.0
-        for i in range(n):
-            gap = 0.0
-            for c in range(3):
-                d = points[i, c] - points[current, c]
-                gap += d * d
-            if gap < nearest[i]:
-                nearest[i] = gap
-            if nearest[i] > best_gap:
-                best, best_gap = i, nearest[i]
-        current = best
+        _closer(x, y, z, x[current], y[current], z[current], nearest)
+        top = _largest(nearest)
+        current = 0
+        while nearest[current] != top:
+            current += 1
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _closer(x, y, z, px, py, pz, nearest):  # pragma: no cover - compiled
+    """``nearest = min(nearest, |p - (x, y, z)|²)``, the squares summed x, y, z."""
+    for i in range(x.shape[0]):
+        dx = x[i] - px
+        dy = y[i] - py
+        dz = z[i] - pz
+        gap = dx * dx + dy * dy + dz * dz
+        nearest[i] = min(nearest[i], gap)
+
+
+@numba.njit(cache=True, nogil=True)
+def _largest(values):  # pragma: no cover - compiled
+    """The largest of ``values`` (not NaN), as 8 running maxima over interleaved entries.
+
+    A maximum is exact in any order; 8 independent chains run ~3x faster
+    than one (measured, 15,505 values).
+    """
+    lanes = np.full(8, -np.inf)
+    n = values.shape[0]
+    body = n - n % 8
+    for i in range(0, body, 8):
+        for lane in range(8):
+            v = values[i + lane]
+            lanes[lane] = v if v > lanes[lane] else lanes[lane]
+    top = -np.inf
+    for i in range(body, n):
+        top = values[i] if values[i] > top else top
+    for lane in range(8):
+        top = lanes[lane] if lanes[lane] > top else top
+    return top
 
 
 def pca_reduce(descriptors: np.ndarray, variance: float) -> np.ndarray:
@@ -359,7 +401,10 @@ def pca_reduce(descriptors: np.ndarray, variance: float) -> np.ndarray:
     ``variance`` of the total variance (``k = 1`` for constant rows).
     """
     centred = descriptors - descriptors.mean(axis=0)
-    values, axes = np.linalg.eigh(centred.T @ centred)
+    scatter = centred.T @ centred
+    # (B, B) with B = 64: see landmark_mds
+    with threadpool_limits(1, user_api="blas"):
+        values, axes = np.linalg.eigh(scatter)
     values, axes = values[::-1], axes[:, ::-1]
     total = values.sum()
     if not total > 0:
