@@ -83,9 +83,10 @@ so the map of a permuted input is the permuted map.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from numbers import Integral, Real
-from typing import ClassVar
+from typing import ClassVar, TypeVar
 
 import numba
 import numpy as np
@@ -99,6 +100,7 @@ from saliency.geometry import (
     ShapeGeometry,
     ball_neighbourhoods,
     canonical_order,
+    kernel_threads,
     mesh_edges,
     spin_images,
     vertex_normals,
@@ -111,6 +113,8 @@ GRAPH_NEIGHBOURS = 8
 """Neighbours per point of the graph of a bare cloud."""
 NORMAL_NEIGHBOURS = 16
 """Neighbours of the PCA normals of a bare cloud."""
+
+Result = TypeVar("Result")
 
 
 # ------------------------------------------------------------------ the graph
@@ -413,6 +417,32 @@ def pca_reduce(descriptors: np.ndarray, variance: float) -> np.ndarray:
     return centred @ axes[:, :k]
 
 
+class _Side:
+    """Jobs run on ``threads`` pool threads, or at once in the caller when ``threads`` is 1.
+
+    Honours :func:`saliency.geometry.kernel_threads` (1 in a worker process
+    that must not oversubscribe its cores). A context manager: leaving it
+    waits for the jobs.
+    """
+
+    def __init__(self, threads: int):
+        self._pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 else None
+
+    def submit(self, work: Callable[..., Result], *args: object) -> Future[Result]:
+        if self._pool is not None:
+            return self._pool.submit(work, *args)
+        done: Future[Result] = Future()
+        done.set_result(work(*args))
+        return done
+
+    def __enter__(self) -> _Side:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+
+
 class LeifmanSaliency(SaliencyMethod):
     """Leifman et al. 2012 surface regions of interest; see the module docstring.
 
@@ -497,10 +527,12 @@ class LeifmanSaliency(SaliencyMethod):
         start = int(np.argmax(squared))  # the vertex farthest from the centroid
         x /= np.sqrt(squared[start])  # R = 1, from the points in canonical order
 
-        graph = surface_graph(x, faces)
-        distinct = self._distinctness(x, faces, radii, start)
-        landmarks, distances = geodesic_landmarks(graph, start, self.n_landmarks)
-        tips, prominence = extremities(landmark_mds(distances, landmarks), self.extremity_radius)
+        # the extremities do not depend on the distinctness: on a second thread
+        # they overlap its kernels (nogil); all BLAS products here are small
+        with threadpool_limits(1, user_api="blas"), _Side(kernel_threads()) as side:
+            extremity_job = side.submit(self._extremities, x, faces, start)
+            distinct = self._distinctness(x, faces, radii, start, side)
+            graph, tips, prominence = extremity_job.result()
         foci = self._foci(distinct)
         lifted = np.maximum(
             association(graph, foci, distinct[foci], self.sigma),
@@ -511,8 +543,18 @@ class LeifmanSaliency(SaliencyMethod):
         out[order] = saliency
         return out
 
+    def _extremities(
+        self, x: np.ndarray, faces: np.ndarray | None, start: int
+    ) -> tuple[sparse.csr_matrix, np.ndarray, np.ndarray]:
+        """The surface graph, the extremities and their prominence (step 2 of the docstring)."""
+        graph = surface_graph(x, faces)
+        landmarks, distances = geodesic_landmarks(graph, start, self.n_landmarks)
+        tips, prominence = extremities(landmark_mds(distances, landmarks), self.extremity_radius)
+        return graph, tips, prominence
+
     def _distinctness(
-        self, x: np.ndarray, faces: np.ndarray | None, radii: np.ndarray, start: int
+        self, x: np.ndarray, faces: np.ndarray | None, radii: np.ndarray, start: int,
+        side: _Side,
     ) -> np.ndarray:
         """Mean over the scales of the spin-image distinctness ``D_r`` (N,).
 
@@ -520,6 +562,8 @@ class LeifmanSaliency(SaliencyMethod):
         first ``n_reference`` of which are the reference vertices), with
         every vertex in the spin images' support, and carried to all
         vertices by inverse-distance weighting of the 4 nearest samples.
+        The spin images of the scales are computed on ``side`` (each on
+        its own, nogil kernels), the rest here.
         """
         if faces is not None:
             normals = vertex_normals(x, faces)
@@ -532,10 +576,15 @@ class LeifmanSaliency(SaliencyMethod):
         reference = np.sort(np.searchsorted(np.sort(sample), sample[:n_ref]))
         query = np.sort(sample)
         n_similar = max(1, round(self.similar_fraction * (n_ref - 1)))
-        total = np.zeros(n_query)
-        for radius in radii:  # a loop over the few scales
+
+        def scale_images(radius: float) -> np.ndarray:
             hoods = ball_neighbourhoods(x, np.full(n_query, radius), centres=query)
-            images = spin_images(x, normals, hoods, radius, self.n_bins, self.n_bins)
+            return spin_images(x, normals, hoods, radius, self.n_bins, self.n_bins)
+
+        jobs = [side.submit(scale_images, radius) for radius in radii]
+        total = np.zeros(n_query)
+        for job in jobs:  # a loop over the few scales, in order
+            images = job.result()
             length = np.linalg.norm(images, axis=1, keepdims=True)
             images = images / np.maximum(length, 1e-300)
             reduced = pca_reduce(images, self.pca_variance)
