@@ -40,9 +40,11 @@ TARGET = 2.0
 """Largest time of a peer over SCS's."""
 
 OVER_TARGET: dict[str, str] = {
-    "ls": "its map needs every point's chi-square distance (33 bins) to each of the 1,024 "
-          "reference points: 5e8 terms on mesh 336, ~0.55 s of one core in the kernel, "
-          "more than 2x SCS (0.05 s) on 2 cores; a smaller reference set changes the map",
+    "ls": "not reached: its distinctness kernel (5e8 chi-square terms on mesh 336) is now "
+          "0.21 s of one core (13 ns per point-reference pair; zero FPFH bins cost an "
+          "addition, the smallest by a counting threshold, not a partition: 4x faster, map "
+          "bit-identical), but its two FPFH scales (normals, knn, pair features, SPFH: "
+          "0.88 s of LS's 1.40 s on mesh 336 in one busy run, SCS 0.41 s) alone are ~2x SCS",
     "cs": "not reached: after the k-means pass, the point-to-cluster weights and the FPFH "
           "density were made kernels, its time is spread over FPFH at 0.02 R (neighbourhoods "
           "of its own: knn, normals, pair features), 18-30 k-means passes over every "
