@@ -7,10 +7,13 @@ rounds or methods). Skips when the shared real data is absent.
 
 Run with::
 
-    .venv/bin/pytest benchmarks/perf/bench_seed_mesh_methods.py --benchmark-only -p no:cacheprovider
+    .venv/bin/pytest benchmarks/perf/bench_seed_mesh_methods.py --benchmark-only \
+        -p no:cacheprovider -s
 """
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 import pytest
@@ -20,6 +23,10 @@ from datasets.io.storage import shared_data_home
 from saliency import make_method
 
 METHODS = ("cs", "tao", "liu", "wu", "leifman")
+"""CS first: each method's ratio to it is printed (``-s``) and kept in ``extra_info``."""
+
+_FASTEST: dict[str, float] = {}
+"""Method -> its fastest round in this run, seconds."""
 
 
 @pytest.fixture(scope="module")
@@ -40,6 +47,19 @@ def mesh_336() -> tuple[np.ndarray, np.ndarray]:
 def test_method_on_mesh_336(benchmark, mesh_336, name):
     vertices, faces = mesh_336
     method = make_method(name)
-    saliency = benchmark.pedantic(method.compute, args=(vertices, faces), rounds=3, iterations=1)
+    seconds: list[float] = []
+
+    def timed() -> np.ndarray:
+        start = time.perf_counter()
+        result = method.compute(vertices, faces)
+        seconds.append(time.perf_counter() - start)
+        return result
+
+    saliency = benchmark.pedantic(timed, rounds=3, iterations=1)
+    _FASTEST[name] = min(seconds)
+    if "cs" in _FASTEST:
+        ratio = _FASTEST[name] / _FASTEST["cs"]
+        benchmark.extra_info.update(seconds=_FASTEST[name], over_cs=ratio)
+        print(f"\n{name} on mesh 336: fastest {_FASTEST[name]:.3f} s, {ratio:.2f}x cs")
     assert saliency.shape == (len(vertices),)
     assert 0.0 <= saliency.min() and saliency.max() <= 1.0
