@@ -83,32 +83,38 @@ so the map of a permuted input is the permuted map.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from numbers import Integral, Real
-from typing import ClassVar
+from typing import ClassVar, TypeVar
 
 import numba
 import numpy as np
 from scipy import sparse
 from scipy.sparse import csgraph
 from scipy.spatial import ConvexHull, QhullError, cKDTree
+from threadpoolctl import threadpool_limits
 
 from saliency.base import SaliencyMethod, minmax
 from saliency.geometry import (
     ShapeGeometry,
     ball_neighbourhoods,
     canonical_order,
+    kernel_threads,
     mesh_edges,
     spin_images,
     vertex_normals,
 )
 from saliency.params import Interval, ListOf, ParameterConstraints
-from saliency.peers._shtrom import _interpolate, distinctness
+from saliency.peers._distinctness import distinctness
+from saliency.peers._shtrom import _interpolate
 
 GRAPH_NEIGHBOURS = 8
 """Neighbours per point of the graph of a bare cloud."""
 NORMAL_NEIGHBOURS = 16
 """Neighbours of the PCA normals of a bare cloud."""
+
+Result = TypeVar("Result")
 
 
 # ------------------------------------------------------------------ the graph
@@ -188,7 +194,7 @@ def geodesic_landmarks(
 
     Parameters
     ----------
-    graph : (N, N) connected csr graph of edge lengths
+    graph : (N, N) symmetric, connected csr graph of edge lengths
     start : int
         First landmark.
     n_landmarks : int
@@ -206,7 +212,9 @@ def geodesic_landmarks(
     nearest = np.full(n, np.inf)
     landmarks[0] = start
     for i in range(n_landmarks):  # one Dijkstra per landmark
-        distances[i] = csgraph.dijkstra(graph, directed=False, indices=landmarks[i])
+        # the graph is symmetric: as a directed one it gives the same distances, without
+        # the transposed copy an undirected search makes each call (~40 % of its time)
+        distances[i] = csgraph.dijkstra(graph, directed=True, indices=landmarks[i])
         np.minimum(nearest, distances[i], out=nearest)
         if i + 1 < n_landmarks:
             landmarks[i + 1] = np.argmax(nearest)
@@ -237,7 +245,9 @@ def landmark_mds(distances: np.ndarray, landmarks: np.ndarray, dim: int = 3) -> 
     n_land = len(landmarks)
     centring = np.eye(n_land) - 1.0 / n_land
     gram = -0.5 * centring @ among @ centring
-    values, vectors = np.linalg.eigh(gram)
+    # (L, L) with L = 32: BLAS threads cost more than they save (65 ms, not 1, on a busy machine)
+    with threadpool_limits(1, user_api="blas"):
+        values, vectors = np.linalg.eigh(gram)
     order = np.argsort(values)[::-1][:dim]
     values, vectors = values[order], vectors[:, order]
     keep = values > 1e-12 * max(values[0], 1e-300)
@@ -321,27 +331,64 @@ def association(
 
 
 # -------------------------------------------------------------- distinctness
+def farthest_point_sample(points: np.ndarray, start: int, n_samples: int) -> np.ndarray:
+    """(n_samples,) indices of a Euclidean farthest-point sample of ``points`` from ``start``.
+
+    Each next sample is the first point of largest squared distance to the
+    samples so far.
+    """
+    columns = np.ascontiguousarray(np.asarray(points, dtype=np.float64).T)
+    return _farthest_point_sample(columns[0], columns[1], columns[2], int(start), int(n_samples))
+
+
 @numba.njit(cache=True, nogil=True)
-def farthest_point_sample(points, start, n_samples):  # pragma: no cover - compiled
-    """(n_samples,) indices of a Euclidean farthest-point sample of ``points`` from ``start``."""
-    n = len(points)
+def _farthest_point_sample(x, y, z, start, n_samples):  # pragma: no cover - compiled
+    """:func:`farthest_point_sample` on the coordinates by column (the loops vectorise)."""
+    n = x.shape[0]
     out = np.empty(n_samples, dtype=np.int64)
     nearest = np.full(n, np.inf)
     current = start
     for s in range(n_samples):
         out[s] = current
-        best, best_gap = 0, -1.0
-        for i in range(n):
-            gap = 0.0
-            for c in range(3):
-                d = points[i, c] - points[current, c]
-                gap += d * d
-            if gap < nearest[i]:
-                nearest[i] = gap
-            if nearest[i] > best_gap:
-                best, best_gap = i, nearest[i]
-        current = best
+        _closer(x, y, z, x[current], y[current], z[current], nearest)
+        top = _largest(nearest)
+        current = 0
+        while nearest[current] != top:
+            current += 1
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _closer(x, y, z, px, py, pz, nearest):  # pragma: no cover - compiled
+    """``nearest = min(nearest, |p - (x, y, z)|²)``, the squares summed x, y, z."""
+    for i in range(x.shape[0]):
+        dx = x[i] - px
+        dy = y[i] - py
+        dz = z[i] - pz
+        gap = dx * dx + dy * dy + dz * dz
+        nearest[i] = min(nearest[i], gap)
+
+
+@numba.njit(cache=True, nogil=True)
+def _largest(values):  # pragma: no cover - compiled
+    """The largest of ``values`` (not NaN), as 8 running maxima over interleaved entries.
+
+    A maximum is exact in any order; 8 independent chains run ~3x faster
+    than one (measured, 15,505 values).
+    """
+    lanes = np.full(8, -np.inf)
+    n = values.shape[0]
+    body = n - n % 8
+    for i in range(0, body, 8):
+        for lane in range(8):
+            v = values[i + lane]
+            lanes[lane] = v if v > lanes[lane] else lanes[lane]
+    top = -np.inf
+    for i in range(body, n):
+        top = values[i] if values[i] > top else top
+    for lane in range(8):
+        top = lanes[lane] if lanes[lane] > top else top
+    return top
 
 
 def pca_reduce(descriptors: np.ndarray, variance: float) -> np.ndarray:
@@ -358,13 +405,42 @@ def pca_reduce(descriptors: np.ndarray, variance: float) -> np.ndarray:
     ``variance`` of the total variance (``k = 1`` for constant rows).
     """
     centred = descriptors - descriptors.mean(axis=0)
-    values, axes = np.linalg.eigh(centred.T @ centred)
+    scatter = centred.T @ centred
+    # (B, B) with B = 64: see landmark_mds
+    with threadpool_limits(1, user_api="blas"):
+        values, axes = np.linalg.eigh(scatter)
     values, axes = values[::-1], axes[:, ::-1]
     total = values.sum()
     if not total > 0:
         return centred[:, :1] * 0.0
     k = int(np.searchsorted(np.cumsum(values) / total, variance - 1e-12) + 1)
     return centred @ axes[:, :k]
+
+
+class _Side:
+    """Jobs run on ``threads`` pool threads, or at once in the caller when ``threads`` is 1.
+
+    Honours :func:`saliency.geometry.kernel_threads` (1 in a worker process
+    that must not oversubscribe its cores). A context manager: leaving it
+    waits for the jobs.
+    """
+
+    def __init__(self, threads: int):
+        self._pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 else None
+
+    def submit(self, work: Callable[..., Result], *args: object) -> Future[Result]:
+        if self._pool is not None:
+            return self._pool.submit(work, *args)
+        done: Future[Result] = Future()
+        done.set_result(work(*args))
+        return done
+
+    def __enter__(self) -> _Side:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
 
 
 class LeifmanSaliency(SaliencyMethod):
@@ -451,10 +527,12 @@ class LeifmanSaliency(SaliencyMethod):
         start = int(np.argmax(squared))  # the vertex farthest from the centroid
         x /= np.sqrt(squared[start])  # R = 1, from the points in canonical order
 
-        graph = surface_graph(x, faces)
-        distinct = self._distinctness(x, faces, radii, start)
-        landmarks, distances = geodesic_landmarks(graph, start, self.n_landmarks)
-        tips, prominence = extremities(landmark_mds(distances, landmarks), self.extremity_radius)
+        # the extremities do not depend on the distinctness: on a second thread
+        # they overlap its kernels (nogil); all BLAS products here are small
+        with threadpool_limits(1, user_api="blas"), _Side(kernel_threads()) as side:
+            extremity_job = side.submit(self._extremities, x, faces, start)
+            distinct = self._distinctness(x, faces, radii, start, side)
+            graph, tips, prominence = extremity_job.result()
         foci = self._foci(distinct)
         lifted = np.maximum(
             association(graph, foci, distinct[foci], self.sigma),
@@ -465,8 +543,18 @@ class LeifmanSaliency(SaliencyMethod):
         out[order] = saliency
         return out
 
+    def _extremities(
+        self, x: np.ndarray, faces: np.ndarray | None, start: int
+    ) -> tuple[sparse.csr_matrix, np.ndarray, np.ndarray]:
+        """The surface graph, the extremities and their prominence (step 2 of the docstring)."""
+        graph = surface_graph(x, faces)
+        landmarks, distances = geodesic_landmarks(graph, start, self.n_landmarks)
+        tips, prominence = extremities(landmark_mds(distances, landmarks), self.extremity_radius)
+        return graph, tips, prominence
+
     def _distinctness(
-        self, x: np.ndarray, faces: np.ndarray | None, radii: np.ndarray, start: int
+        self, x: np.ndarray, faces: np.ndarray | None, radii: np.ndarray, start: int,
+        side: _Side,
     ) -> np.ndarray:
         """Mean over the scales of the spin-image distinctness ``D_r`` (N,).
 
@@ -474,6 +562,8 @@ class LeifmanSaliency(SaliencyMethod):
         first ``n_reference`` of which are the reference vertices), with
         every vertex in the spin images' support, and carried to all
         vertices by inverse-distance weighting of the 4 nearest samples.
+        The spin images of the scales are computed on ``side`` (each on
+        its own, nogil kernels), the rest here.
         """
         if faces is not None:
             normals = vertex_normals(x, faces)
@@ -486,10 +576,15 @@ class LeifmanSaliency(SaliencyMethod):
         reference = np.sort(np.searchsorted(np.sort(sample), sample[:n_ref]))
         query = np.sort(sample)
         n_similar = max(1, round(self.similar_fraction * (n_ref - 1)))
-        total = np.zeros(n_query)
-        for radius in radii:  # a loop over the few scales
+
+        def scale_images(radius: float) -> np.ndarray:
             hoods = ball_neighbourhoods(x, np.full(n_query, radius), centres=query)
-            images = spin_images(x, normals, hoods, radius, self.n_bins, self.n_bins)
+            return spin_images(x, normals, hoods, radius, self.n_bins, self.n_bins)
+
+        jobs = [side.submit(scale_images, radius) for radius in radii]
+        total = np.zeros(n_query)
+        for job in jobs:  # a loop over the few scales, in order
+            images = job.result()
             length = np.linalg.norm(images, axis=1, keepdims=True)
             images = images / np.maximum(length, 1e-300)
             reduced = pca_reduce(images, self.pca_variance)
