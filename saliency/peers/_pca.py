@@ -56,11 +56,19 @@ def first_principal_coordinate(data: np.ndarray) -> np.ndarray:
     """Coordinate of each centred row of ``data`` (M, D) on the first principal axis -> (M,).
 
     The sign is fixed so that the largest-magnitude coordinate is positive
-    (a principal axis has no sign of its own). All zeros for constant data.
-    The axis is the leading eigenvector of the (D, D) scatter matrix (the
-    first right singular vector of the centred data, without its (M, D) SVD).
+    (a principal axis has no sign of its own). All zeros for data constant up
+    to round-off (every centred entry within ``1e-12`` of the data's largest
+    magnitude, the test SCS's ``standard`` scaling uses): such data has no
+    principal axis, and the leading eigenvector of its scatter would be that
+    of the round-off, a different map after any jitter of 1e-12. This is the
+    case of the smooth blobs, whose FPFH all fall in the same bins (CS returns
+    its constant map there for the same reason). The axis is the leading
+    eigenvector of the (D, D) scatter matrix (the first right singular vector
+    of the centred data, without its (M, D) SVD).
     """
     centred = data - data.mean(axis=0)
+    if np.abs(centred).max(initial=0.0) <= 1e-12 * np.abs(data).max(initial=0.0):
+        return np.zeros(len(data))
     # D = 33 columns: too small for BLAS threads to pay (on a busy machine they cost 100x)
     with threadpool_limits(1, user_api="blas"):
         axis = np.linalg.eigh(centred.T @ centred)[1][:, -1]
