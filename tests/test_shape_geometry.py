@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 import trimesh
@@ -22,6 +24,7 @@ from saliency.geometry import (
     pca_frames,
     radius_neighbourhoods,
 )
+from saliency.geometry._neighbourhoods import entry_blocks
 from tests.benchmark_fixtures import TinyDataset, counting
 from tests.shapes import fibonacci_sphere
 
@@ -167,14 +170,52 @@ def test_every_method_gives_the_same_map_on_a_shared_geometry_as_alone():
         )
 
 
-def test_large_fpfh_neighbourhoods_are_not_kept(cloud, monkeypatch):
-
-    kept = ShapeGeometry(cloud).point_set_fpfh(0.6)
-    monkeypatch.setattr(shape_module, "KEPT_FPFH_ENTRIES", 10)
+def test_large_neighbour_lists_are_not_kept(cloud, monkeypatch):
+    """Above KEPT_LIST_ENTRIES the FPFH's and normals' lists and PCA are dropped, same values."""
+    whole = ShapeGeometry(cloud)
+    kept = whole.point_set_fpfh(0.6)
+    monkeypatch.setattr(shape_module, "KEPT_LIST_ENTRIES", 10)
     shape = ShapeGeometry(cloud)
     dropped = shape.point_set_fpfh(0.6)
     np.testing.assert_array_equal(dropped.descriptors, kept.descriptors)
+    np.testing.assert_array_equal(dropped.normals, kept.normals)
     n = dropped.n_neighbours
-    k = min(int(1.2 * n), len(cloud)) - 1
-    assert k not in (n - 1, min(n, 30))  # not also the normals' neighbourhoods
-    assert ("knn", k) not in shape._cache
+    lists = {min(int(1.2 * n), len(cloud)) - 1, n - 1, min(n, 30)}  # FPFH, PCA, orientation
+    assert all(("knn", k) in whole._cache for k in lists)
+    assert not any(("knn", k) in shape._cache for k in lists)
+    assert ("pca", n - 1) in whole._cache and ("pca", n - 1) not in shape._cache
+    assert ("normals", n - 1, min(n, 30)) in shape._cache  # the result itself is kept
+    # a list kept before stays in use (not made again)
+    again = ShapeGeometry(cloud)
+    hoods = again.knn(n - 1)
+    again.normals(n - 1, orientation_k=min(n, 30))
+    assert again._cache[("knn", n - 1)] is hoods
+
+
+def test_large_ball_lists_are_reduced_in_blocks(cloud, monkeypatch):
+    """Above KEPT_LIST_ENTRIES the balls of Zernike and Wu's contrast go by blocks: same bits."""
+    whole = ShapeGeometry(cloud)
+    radius = 0.5  # about 30 points a ball on the radius-2 sphere
+    kept = whole.zernike_descriptors(radius)
+    wu_kept = make_method("wu").compute(cloud, geometry=whole)
+    entries = len(whole.radius_neighbourhoods(radius).indices)
+    monkeypatch.setattr(shape_module, "KEPT_LIST_ENTRIES", entries // 7)  # about 7 blocks
+    shape = ShapeGeometry(cloud)
+    np.testing.assert_array_equal(shape.zernike_descriptors(radius), kept)
+    np.testing.assert_array_equal(make_method("wu").compute(cloud, geometry=shape), wu_kept)
+    assert not any(key[0] == "radius_neighbourhoods" for key in shape._cache)
+    assert ("radius_neighbourhoods", radius, 8) in whole._cache
+
+
+@pytest.mark.parametrize("limit", [1, 5, 12, 100])
+def test_entry_blocks_cover_the_rows_within_the_limit(limit):
+    sizes = np.array([3, 0, 7, 2, 2, 9, 1, 1, 4])
+    blocks = entry_blocks(sizes, limit)
+    assert blocks[0][0] == 0 and blocks[-1][1] == len(sizes)
+    assert all(a[1] == b[0] for a, b in itertools.pairwise(blocks))
+    for start, stop in blocks:
+        assert stop > start
+        assert sizes[start:stop].sum() <= limit or stop == start + 1
+        # a block stops only where the next row would take it over the limit
+        if stop < len(sizes):
+            assert sizes[start:stop + 1].sum() > limit

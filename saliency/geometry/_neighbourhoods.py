@@ -7,6 +7,7 @@ no per-entry temporaries).
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numba
@@ -290,6 +291,19 @@ def ball_neighbourhoods(
     grid = neighbourhood_grid(points, radii) if grid is None else grid
     indptr, indices = ball_members(grid, points[centres], radii * RADIUS_SLACK, sizes)
     return Neighbourhoods(indptr=indptr, indices=indices, radii=radii, centres=centres)
+
+
+def entry_blocks(sizes: np.ndarray, limit: int) -> list[tuple[int, int]]:
+    """Consecutive ``(start, stop)`` row ranges covering ``sizes`` (entries a row), each of at
+    most ``limit`` entries in all (or one row, when a single row holds more)."""
+    ends = np.cumsum(np.asarray(sizes, dtype=np.int64))
+    bounds = [0]
+    while bounds[-1] < len(ends):
+        start = bounds[-1]
+        before = int(ends[start - 1]) if start else 0
+        stop = int(np.searchsorted(ends, before + limit, side="right"))
+        bounds.append(max(stop, start + 1))
+    return list(itertools.pairwise(bounds))
 
 
 def neighbourhood_grid(

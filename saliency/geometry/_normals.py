@@ -173,10 +173,11 @@ def orient_normals(
         raise ValueError(
             f"neighbours: expected an (N, k) array with N = {n}, got {neighbours.shape}"
         )
-    # 32-bit edge ends while they fit: the edge list is the largest temporary (N k entries)
-    index = np.int32 if n < 2**31 else np.int64
+    # 32-bit edge ends while they fit: the edge list is the largest temporary (N k entries);
+    # converted before flattening, so a strided (N, k) view is copied once, in 32 bits
+    index = edge_index_type(n)
     rows = np.repeat(np.arange(n, dtype=index), neighbours.shape[1])
-    cols = neighbours.ravel().astype(index)
+    cols = neighbours.astype(index, copy=False).ravel()
     present = cols >= 0
     if not present.all():
         rows, cols = rows[present], cols[present]
@@ -186,6 +187,11 @@ def orient_normals(
     rows, cols = rows[by_weight], cols[by_weight]
     del by_weight
     return _orient_along_spanning_forest(points, normals, rows, cols)
+
+
+def edge_index_type(n_points: int) -> type[np.signedinteger]:
+    """The integer type of :func:`orient_normals`' edge ends: 32 bits while they fit."""
+    return np.int32 if n_points < 2**31 else np.int64
 
 
 @numba.njit(cache=True, nogil=True)

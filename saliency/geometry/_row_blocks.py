@@ -127,11 +127,18 @@ def stable_argsort(values: np.ndarray) -> np.ndarray:
 
     Each block of :func:`row_blocks` is sorted on its own (numpy releases the
     GIL while sorting), then neighbouring sorted runs are merged, the earlier
-    run first on ties: the same permutation as one stable sort.
+    run first on ties: the same permutation as one stable sort. The
+    permutation is int32 while it fits (the merge holds two copies of it).
     """
     values = np.ascontiguousarray(values)
-    runs = over_row_blocks(
-        len(values), lambda start, stop: np.argsort(values[start:stop], kind="stable") + start)
+    index = np.int32 if len(values) < 2**31 else np.int64
+
+    def sorted_block(start: int, stop: int) -> np.ndarray:
+        order = np.argsort(values[start:stop], kind="stable")
+        order += start
+        return order.astype(index, copy=False)
+
+    runs = over_row_blocks(len(values), sorted_block)
     while len(runs) > 1:
         merged = [_merged_runs(values, runs[i], runs[i + 1]) for i in range(0, len(runs) - 1, 2)]
         runs = merged + runs[len(runs) - len(runs) % 2:]
@@ -141,7 +148,7 @@ def stable_argsort(values: np.ndarray) -> np.ndarray:
 @numba.njit(cache=True, nogil=True)
 def _merged_runs(values, first, second):  # pragma: no cover - compiled
     """Merge two index runs sorted by ``values``, ``first``'s entries first on ties."""
-    out = np.empty(first.shape[0] + second.shape[0], np.int64)
+    out = np.empty(first.shape[0] + second.shape[0], first.dtype)
     i = j = 0
     for slot in range(out.shape[0]):
         if j == second.shape[0] or (i < first.shape[0]

@@ -13,13 +13,17 @@ from saliency.geometry._areas import estimated_surface_area, triangle_areas, ver
 from saliency.geometry._curvature import quadric_curvatures
 from saliency.geometry._fpfh import MIN_DENSITY, PointSetDescriptors, density_neighbours, fpfh
 from saliency.geometry._mesh import mean_curvature, vertex_adjacency
+from saliency.geometry._neighbour_search import ball_counts
 from saliency.geometry._neighbourhoods import (
+    RADIUS_SLACK,
     Neighbourhoods,
     ball_neighbourhoods,
     effective_radii,
+    entry_blocks,
     knn_neighbourhoods,
+    neighbourhood_grid,
 )
-from saliency.geometry._normals import orient_normals, pca_frames
+from saliency.geometry._normals import edge_index_type, orient_normals, pca_frames
 from saliency.geometry._patches import edge_length_graph, knn_adjacency, over_segment
 from saliency.geometry._points import bounding_radius, validate_faces, validate_points
 from saliency.geometry._zernike import zernike_descriptors
@@ -28,8 +32,8 @@ T = TypeVar("T")
 
 SURFACE_NEIGHBOURS = 8
 """Nearest others joined to each point in the surface graph of a bare point cloud."""
-KEPT_FPFH_ENTRIES = 1 << 24
-"""Largest FPFH neighbourhood list (points x neighbours) a shape keeps (134 MB of indices)."""
+KEPT_LIST_ENTRIES = 1 << 24
+"""Largest k-nearest list (points x neighbours) the normals and FPFH keep (134 MB of indices)."""
 
 
 def _read_only(value: Any) -> Any:
@@ -168,6 +172,45 @@ class ShapeGeometry:
         return self._once(key, lambda: ball_neighbourhoods(
             self.points, self.effective_radii(radius, k_min)))
 
+    def over_radius_neighbourhoods(self, radius: float, reduce: Callable[[Neighbourhoods], T],
+                                   k_min: int = 8) -> T:
+        """``reduce(self.radius_neighbourhoods(radius, k_min))``, in blocks when the balls are many.
+
+        When all the balls together hold more than :data:`KEPT_LIST_ENTRIES`
+        entries, they are made and reduced in blocks of consecutive centres of
+        about that many entries, and not kept; else they are kept as
+        :meth:`radius_neighbourhoods`. The values are the same either way: a
+        block's balls are found on the grid of the whole set, so their members
+        come in the same order. **[choice]** at 10^6 points a ball of 0.05 R
+        holds ~900 points (the Zernike descriptors' 7 GB of indices).
+
+        Parameters
+        ----------
+        radius : float
+            Base radius, point units (see :meth:`effective_radii`).
+        reduce : callable
+            Neighbourhoods of ``M`` consecutive centres -> an ``(M, ...)``
+            array whose row ``i`` depends on ball ``i`` only (a per-row kernel).
+        k_min : int
+            Fewest neighbours besides the centre.
+        """
+        key = ("radius_neighbourhoods", float(radius), int(k_min))
+        if key in self._cache:
+            return reduce(self._cache[key])
+        radii = self.effective_radii(radius, k_min)
+        grid = neighbourhood_grid(self.points, radii)  # what ball_neighbourhoods would build
+        sizes = ball_counts(grid, self.points, radii * RADIUS_SLACK)
+        if int(sizes.sum()) <= KEPT_LIST_ENTRIES:
+            return reduce(self._once(key, lambda: ball_neighbourhoods(
+                self.points, radii, grid=grid, sizes=sizes)))
+        parts = []
+        for start, stop in entry_blocks(sizes, KEPT_LIST_ENTRIES):
+            centres = np.arange(start, stop, dtype=np.int64)
+            parts.append(reduce(ball_neighbourhoods(self.points, radii[start:stop],
+                                                    centres=centres, grid=grid,
+                                                    sizes=sizes[start:stop])))
+        return np.concatenate(parts)
+
     def nearest(self, k: int) -> np.ndarray:
         """(N, k) int64: the ``k`` nearest other points of every point, nearest first."""
         k = int(k)
@@ -189,11 +232,42 @@ class ShapeGeometry:
         """(N, 3) unit PCA normals over ``k`` nearest neighbours, oriented consistently.
 
         Orientation (:func:`saliency.geometry.orient_normals`) runs over the
-        graph of each point's ``orientation_k`` nearest others.
+        graph of each point's ``orientation_k`` nearest others. The
+        neighbourhoods and the PCA are kept for other requests unless their
+        lists exceed :data:`KEPT_LIST_ENTRIES` (see :meth:`_kept_if_small`).
         """
         k, orientation_k = int(k), min(int(orientation_k), self.n_points - 1)
-        return self._once(("normals", k, orientation_k), lambda: orient_normals(
-            self.points, self.pca(k)[2][:, :, 0], neighbours=self.nearest(orientation_k)))
+
+        def compute() -> np.ndarray:
+            frames = self._kept_if_small(("pca", k), k, lambda: pca_frames(
+                self.points, self._knn_kept_if_small(k)))[2]
+            unoriented = np.ascontiguousarray(frames[:, :, 0])
+            del frames  # the (N, 3, 3) eigenvectors, when not kept
+            # the orientation graph in 32 bits, so that a list not kept is freed before the sort
+            neighbours = self._knn_kept_if_small(orientation_k).indices.reshape(
+                self.n_points, orientation_k + 1)[:, 1:].astype(edge_index_type(self.n_points))
+            return orient_normals(self.points, unoriented, neighbours=neighbours)
+
+        return self._once(("normals", k, orientation_k), compute)
+
+    def _kept_if_small(self, key: tuple, k: int, compute: Callable[[], T]) -> T:
+        """``self._once(key, compute)`` for a quantity of ``k + 1`` entries a point, but not
+        kept when that exceeds :data:`KEPT_LIST_ENTRIES` (unless already kept).
+
+        **[choice]** on SHREC meshes the lists are shared by PS, LS and CS;
+        at 10^6 points a k-nearest list at 0.01 R (37 entries a point) takes
+        0.3 GB, its PCA 0.1 GB: there they are made for each use and dropped,
+        which keeps a method under 2 GB (same values, recomputed on a second use).
+        """
+        if key in self._cache or self.n_points * (k + 1) <= KEPT_LIST_ENTRIES:
+            return self._once(key, compute)
+        return _read_only(compute())
+
+    def _knn_kept_if_small(self, k: int) -> Neighbourhoods:
+        """:meth:`knn`, not kept beyond :data:`KEPT_LIST_ENTRIES` entries."""
+        k = int(k)
+        return self._kept_if_small(("knn", k), k, lambda: knn_neighbourhoods(
+            self.points, k, tree=self.tree()))
 
     # --------------------------------------------------------------- curvature
     def quadric_curvatures(self, radius: float, k_min: int = 8) -> tuple[np.ndarray, np.ndarray]:
@@ -262,23 +336,12 @@ class ShapeGeometry:
             n, grown = self.density(radius)
             k_fpfh = min(int(1.2 * n), self.n_points)
             normals = self.normals(n - 1, orientation_k=min(n, 30))
-            descriptors = fpfh(self.points, normals, self._fpfh_neighbourhoods(k_fpfh - 1),
+            descriptors = fpfh(self.points, normals, self._knn_kept_if_small(k_fpfh - 1),
                                absolute=absolute)
             return PointSetDescriptors(descriptors=descriptors, normals=normals,
                                        n_neighbours=n, radius=grown)
 
         return self._once(("point_set_fpfh", float(radius), bool(absolute)), compute)
-
-    def _fpfh_neighbourhoods(self, k: int) -> Neighbourhoods:
-        """:meth:`knn` for the FPFH; not kept beyond :data:`KEPT_FPFH_ENTRIES` entries.
-
-        **[choice]** PS and LS share them on a mesh, but at 10^6 points CS's
-        hold ~170 entries a point (1.3 GB): there they are made for each FPFH
-        and dropped, which keeps a method under 2 GB.
-        """
-        if self.n_points * (k + 1) <= KEPT_FPFH_ENTRIES:
-            return self.knn(k)
-        return knn_neighbourhoods(self.points, k, tree=self.tree())
 
     # ------------------------------------------------------------------- areas
     def triangle_areas(self) -> np.ndarray:
@@ -346,5 +409,6 @@ class ShapeGeometry:
         See :func:`saliency.geometry.zernike_descriptors`; ``radius`` in point units.
         """
         key = ("zernike_descriptors", float(radius), int(order), int(grid), int(k_min))
-        return self._once(key, lambda: zernike_descriptors(
-            self.points, self.radius_neighbourhoods(radius, k_min), int(order), int(grid)))
+        return self._once(key, lambda: self.over_radius_neighbourhoods(
+            radius, lambda hoods: zernike_descriptors(self.points, hoods, int(order), int(grid)),
+            k_min))

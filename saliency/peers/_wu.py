@@ -192,9 +192,10 @@ class WuSaliency(SaliencyMethod):
         bounding = shape.bounding_radius()
         descriptors = shape.zernike_descriptors(self.radius * bounding)
         sigmas = scales * bounding
-        # one neighbour search at the widest support serves every scale
-        hoods = shape.radius_neighbourhoods(2.0 * sigmas.max())
-        per_scale = local_contrast(shape.points, descriptors, hoods, sigmas)
+        # one neighbour search at the widest support serves every scale (in blocks on a
+        # large cloud: at 10^6 points a ball of 0.12 R holds ~5,000 points)
+        per_scale = shape.over_radius_neighbourhoods(2.0 * sigmas.max(), lambda hoods: (
+            local_contrast(shape.points, descriptors, hoods, sigmas)))
         contrast = np.mean([minmax(column) for column in per_scale.T], axis=0)
         rarity = minmax(global_rarity(descriptors, int(self.clusters)))
         combined = 0.5 * (contrast + rarity)
