@@ -243,7 +243,10 @@ def landmark_mds(distances: np.ndarray, landmarks: np.ndarray, dim: int = 3) -> 
     keep = values > 1e-12 * max(values[0], 1e-300)
     pseudo = np.zeros_like(vectors)
     pseudo[:, keep] = vectors[:, keep] / np.sqrt(values[keep])
-    embedding = -0.5 * (squared - among.mean(axis=1)[:, None]).T @ pseudo
+    # in place: at 10^6 points an (L, N) temporary is 0.26 GB (the same values)
+    np.subtract(squared, among.mean(axis=1)[:, None], out=squared)
+    squared *= -0.5
+    embedding = squared.T @ pseudo
     return np.ascontiguousarray(embedding)
 
 
