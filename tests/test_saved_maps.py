@@ -29,6 +29,13 @@ ROUND_OFF_ONLY: dict[str, str] = {
 }
 """Method -> why its maps are equal to the saved ones only up to round-off."""
 
+CHANGED_ON_PURPOSE: dict[tuple[str, str], str] = {
+    ("ps", "blob"): "a fix, not a speed-up (commit 039c046): the blobs' FPFH are constant up to "
+                    "round-off, and PS saved the eigenvector of the round-off (r = 0.13 with "
+                    "itself after a 1e-12 jitter); it now returns the constant map 0",
+}
+"""(method, synthetic class) -> why those saved maps are wrong; the map must now be constant."""
+
 METHODS = tuple(SAVED)
 FULL_SYNTHETIC_BY_DEFAULT = ("ss", "lee")
 """Methods whose every synthetic map is checked in a default run (the others: one per class)."""
@@ -48,6 +55,9 @@ def check_map(saved: dict[str, np.ndarray], method: str, part: str, model_id: st
               values: np.ndarray) -> None:
     """Assert that ``method``'s map of ``model_id`` has not moved from the saved one."""
     name = f"{method}:{key(part, model_id)}"
+    if part == "synthetic" and (method, model_id.rsplit("_", 1)[0]) in CHANGED_ON_PURPOSE:
+        assert np.ptp(values) == 0, f"{name} moved: it must be constant now"
+        return
     same_bits = map_digest(values) == str(saved[key(part, model_id) + "/sha256"])
     if method not in ROUND_OFF_ONLY:
         assert same_bits, f"{name} moved"
