@@ -12,6 +12,7 @@ from saliency import make_method
 from saliency.geometry import ShapeGeometry
 from saliency.peers._cluster import (
     ClusterSaliency,
+    cluster_adjacency,
     cluster_probabilities,
     cluster_statistics,
 )
@@ -74,15 +75,25 @@ def test_cluster_probabilities_are_row_stochastic(spiky):
     descriptors = ShapeGeometry(points).point_set_fpfh(0.05).descriptors
     labels = supervoxel_clusters(points, descriptors, 40, voxel_size=0.05, search_radius=0.05)
     statistics = cluster_statistics(points, descriptors, labels)
-    probabilities, weights = cluster_probabilities(
-        points, descriptors, labels, statistics, cKDTree(points), 0.05
-    )
+    probabilities, weights = cluster_probabilities(points, descriptors, labels, statistics, 0.05)
     assert probabilities.shape == (len(points), labels.max() + 1)
     np.testing.assert_allclose(np.asarray(probabilities.sum(axis=1)).ravel(), 1.0)
     assert weights.sum() == pytest.approx(1.0) and (weights > 0).all()
     # a point's own cluster is among those it may belong to
     own = np.asarray(probabilities[np.arange(len(points)), labels]).ravel()
     assert (own > 0).all()
+
+
+def test_cluster_adjacency_is_that_of_the_point_pairs_within_the_radius(spiky):
+    points = spiky[0]
+    labels = np.random.default_rng(1).integers(0, 30, len(points))
+    for radius in (0.02, 0.05, 0.2):
+        pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
+        expected = np.zeros((30, 30), dtype=bool)
+        expected[labels[pairs[:, 0]], labels[pairs[:, 1]]] = True
+        expected |= expected.T
+        np.testing.assert_array_equal(cluster_adjacency(points, labels, radius).toarray() > 0,
+                                      expected)
 
 
 @pytest.mark.realdata

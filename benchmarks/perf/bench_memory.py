@@ -2,7 +2,7 @@
 
 Each method runs in a fresh process (``ru_maxrss`` is a process's high-water
 mark) on the synthetic dense cloud of the SCS readings study
-(:func:`benchmarks.studies.scs_readings.dense_cloud`), after a warm-up on
+(:func:`datasets.synthetic.bumpy_sphere_cloud`), after a warm-up on
 its first 2,000 points (the compiled kernels load outside the figure). The
 figure includes the interpreter, the libraries and the 10^6 points
 themselves, as a user's process would.
@@ -27,9 +27,9 @@ BARE_CLOUD_METHODS = ("scs", "rs", "cs", "ps", "ls", "pw")
 
 _PROBE = """
 import json, resource, time
-from benchmarks.studies.scs_readings import dense_cloud
+from datasets.synthetic import bumpy_sphere_cloud
 from saliency import make_method
-points = dense_cloud({n_points})
+points = bumpy_sphere_cloud({n_points})
 make_method({name!r}).compute(points[:2000])
 start = time.perf_counter()
 make_method({name!r}).compute(points)

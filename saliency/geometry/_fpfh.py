@@ -33,11 +33,10 @@ from typing import Literal
 
 import numba
 import numpy as np
-from scipy import sparse
 from scipy.spatial import cKDTree
 
 from saliency.geometry._neighbourhoods import Neighbourhoods
-from saliency.geometry._row_blocks import kernel_threads
+from saliency.geometry._row_blocks import kernel_threads, over_row_blocks
 
 N_BINS = 11
 """Bins per angle feature (PCL's ``FPFHSignature33``)."""
@@ -46,10 +45,6 @@ N_FEATURES = 3 * N_BINS
 """Length of an FPFH descriptor (33)."""
 
 Weighting = Literal["pcl", "rusu2009"]
-
-PAIRS_PER_CHUNK = 1 << 20
-"""(point, neighbour) pairs whose features are computed together: bounds the temporaries
-(about 40 float64 values a pair, so ~0.3 GB), whatever the number of points."""
 
 TIE_TOLERANCE = 1e-12
 """Cosines closer than this count as equal when choosing the source point of a pair."""
@@ -74,27 +69,67 @@ def pair_features(
         False where PCL rejects the pair (coincident points, or the line
         joining them parallel to the source normal); features are 0 there.
     """
-    dp = p2 - p1
-    distance = np.linalg.norm(dp, axis=1)
-    safe = np.where(distance > 0, distance, 1.0)
-    angle1 = np.einsum("ij,ij->i", n1, dp) / safe
-    angle2 = np.einsum("ij,ij->i", n2, dp) / safe
+    arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in (p1, n1, p2, n2)]
+    features = np.empty((len(arrays[0]), 3))
+    valid = np.empty(len(arrays[0]), dtype=np.bool_)
+    _pair_features_kernel(*arrays, features, valid)
+    return features[:, 0], features[:, 1], features[:, 2], valid
+
+
+@numba.njit(cache=True, nogil=True)
+def _pair_features_kernel(p1, n1, p2, n2, features, valid):  # pragma: no cover - compiled
+    for p in range(p1.shape[0]):
+        valid[p] = _pair_feature(p1[p], n1[p], p2[p], n2[p], features[p])
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _pair_feature(p1, n1, p2, n2, out):  # pragma: no cover - compiled
+    """One pair's ``(f1, f2, f3)`` into ``out`` (zeros if rejected); True if valid.
+
+    The operations and their order are numpy's in the vectorised form this
+    replaced (``norm``, ``einsum`` dot products, ``cross``), so every value
+    but ``f1`` is bit-identical to it; ``f1`` is libm's ``atan2`` where numpy
+    has its own SIMD one (they differ in the last bits, which move a bin only
+    for an angle within ~1e-15 of a bin edge, none of which is a special angle).
+    """
+    d0, d1, d2 = p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2]
+    distance = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    safe = distance if distance > 0 else 1.0
+    angle1 = _dot(n1[0], n1[1], n1[2], d0, d1, d2) / safe
+    angle2 = _dot(n2[0], n2[1], n2[2], d0, d1, d2) / safe
     # the source is the point whose normal is closer to the joining line; on a tie (equal
     # normals give |angle1| = |angle2| exactly) PCL keeps p1, whatever the rounding says
-    swap = np.abs(angle1) < np.abs(angle2) - TIE_TOLERANCE
-    u = np.where(swap[:, None], n2, n1)
-    target = np.where(swap[:, None], n1, n2)
-    dp = np.where(swap[:, None], -dp, dp)
-    f3 = np.where(swap, -angle2, angle1)
-    v = np.cross(dp, u)
-    v_norm = np.linalg.norm(v, axis=1)
-    valid = (distance > 0) & (v_norm > 0)
-    v = v / np.where(v_norm > 0, v_norm, 1.0)[:, None]
-    w = np.cross(u, v)
-    f2 = np.einsum("ij,ij->i", v, target)
-    f1 = np.arctan2(np.einsum("ij,ij->i", w, target), np.einsum("ij,ij->i", u, target))
-    zero = ~valid
-    return np.where(zero, 0.0, f1), np.where(zero, 0.0, f2), np.where(zero, 0.0, f3), valid
+    if abs(angle1) < abs(angle2) - TIE_TOLERANCE:
+        u, target = n2, n1
+        d0, d1, d2 = -d0, -d1, -d2
+        f3 = -angle2
+    else:
+        u, target = n1, n2
+        f3 = angle1
+    v0 = d1 * u[2] - d2 * u[1]
+    v1 = d2 * u[0] - d0 * u[2]
+    v2 = d0 * u[1] - d1 * u[0]
+    v_norm = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+    if not (distance > 0 and v_norm > 0):
+        out[0] = out[1] = out[2] = 0.0
+        return False
+    v0, v1, v2 = v0 / v_norm, v1 / v_norm, v2 / v_norm
+    w0 = u[1] * v2 - u[2] * v1
+    w1 = u[2] * v0 - u[0] * v2
+    w2 = u[0] * v1 - u[1] * v0
+    out[1] = _dot(v0, v1, v2, target[0], target[1], target[2])
+    out[0] = np.arctan2(_dot(w0, w1, w2, target[0], target[1], target[2]),
+                        _dot(u[0], u[1], u[2], target[0], target[1], target[2]))
+    out[2] = f3
+    return True
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _dot(a0, a1, a2, b0, b1, b2):  # pragma: no cover - compiled
+    """``a . b`` summed as ``np.einsum("ij,ij->i")`` sums 3 terms: ``(a0 b0 + a2 b2) + a1 b1``
+    added to a +0 (so never -0). The order and the zero's sign matter: ``atan2(0, -0)`` is pi,
+    ``atan2(0, 0)`` is 0."""
+    return 0.0 + ((a0 * b0 + a2 * b2) + a1 * b1)
 
 
 def feature_bins(f1: np.ndarray, f2: np.ndarray, f3: np.ndarray) -> np.ndarray:
@@ -105,10 +140,25 @@ def feature_bins(f1: np.ndarray, f2: np.ndarray, f3: np.ndarray) -> np.ndarray:
     (P, 3) int64 array of bins in ``0..10`` (``f1`` over [-pi, pi], ``f2``
     and ``f3`` over [-1, 1], each in 11 equal bins).
     """
-    scaled = np.stack(
-        [(f1 + np.pi) / (2 * np.pi), (f2 + 1.0) * 0.5, (f3 + 1.0) * 0.5], axis=1
-    )
-    return np.clip(np.floor(N_BINS * scaled).astype(np.int64), 0, N_BINS - 1)
+    features = np.ascontiguousarray(np.stack([f1, f2, f3], axis=1), dtype=np.float64)
+    bins = np.empty(features.shape, dtype=np.int64)
+    _feature_bins_kernel(features, bins)
+    return bins
+
+
+@numba.njit(cache=True, nogil=True)
+def _feature_bins_kernel(features, bins):  # pragma: no cover - compiled
+    for p in range(features.shape[0]):
+        _feature_bins(features[p], bins[p])
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _feature_bins(features, bins):  # pragma: no cover - compiled
+    """The three bins of one pair's ``(f1, f2, f3)`` (PCL's binning)."""
+    scaled = ((features[0] + np.pi) / (2 * np.pi), (features[1] + 1.0) * 0.5,
+              (features[2] + 1.0) * 0.5)
+    for a in range(3):
+        bins[a] = min(max(int(np.floor(N_BINS * scaled[a])), 0), N_BINS - 1)
 
 
 def spfh(
@@ -136,51 +186,42 @@ def spfh(
     -------
     (N, 33) float64 array; each valid pair adds ``100 / (n - 1)`` to one bin
     of each sub-histogram, ``n`` the size of the owner's neighbourhood.
+    Rows are computed in blocks in threads (:func:`saliency.geometry.over_row_blocks`).
     """
     _check_hoods(points, normals, hoods)
+    points, normals = _contiguous(points), _contiguous(normals)
     out = np.empty((len(points), N_FEATURES))
-    for start, stop in _row_chunks(hoods):
-        out[start:stop] = _spfh_rows(points, normals, hoods, start, stop, absolute)
+    over_row_blocks(len(points), lambda start, stop: _spfh_rows(
+        points, normals, hoods.indptr, hoods.indices, bool(absolute), start, out[start:stop]))
     return out
 
 
-def _row_chunks(hoods: Neighbourhoods) -> list[tuple[int, int]]:
-    """Consecutive ``(start, stop)`` neighbourhood ranges of about :data:`PAIRS_PER_CHUNK` entries.
-
-    The pair arrays of one chunk are the temporaries (each row is computed
-    on its own, so chunking does not change a bit).
-    """
-    rows = len(hoods.radii)
-    per_row = max(1.0, len(hoods.indices) / max(rows, 1))
-    step = max(1, int(PAIRS_PER_CHUNK / per_row))
-    return [(start, min(start + step, rows)) for start in range(0, rows, step)]
+def _contiguous(values: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(values, dtype=np.float64)
 
 
-def _chunk_pairs(hoods: Neighbourhoods, start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
-    """(owner, neighbour) point pairs of the non-self entries of hoods ``start..stop-1``."""
-    owner = hoods.centres[np.repeat(np.arange(start, stop), hoods.sizes[start:stop])]
-    neighbour = hoods.indices[hoods.indptr[start]:hoods.indptr[stop]]
-    keep = owner != neighbour
-    return owner[keep], neighbour[keep]
-
-
-def _spfh_rows(points: np.ndarray, normals: np.ndarray, hoods: Neighbourhoods, start: int,
-               stop: int, absolute: bool) -> np.ndarray:
-    """:func:`spfh` of the neighbourhoods ``start..stop-1`` (centres ``start..stop-1``)."""
-    owner, neighbour = _chunk_pairs(hoods, start, stop)
-    f1, f2, f3, valid = pair_features(
-        points[owner], normals[owner], points[neighbour], normals[neighbour]
-    )
-    if absolute:
-        f1, f2, f3 = np.abs(f1), np.abs(f2), np.abs(f3)
-    owner, bins = owner[valid], feature_bins(f1[valid], f2[valid], f3[valid])
-    increment = 100.0 / np.maximum(hoods.sizes[owner].astype(np.float64) - 1, 1)
-    offsets = bins + np.arange(3) * N_BINS
-    flat = ((owner - start)[:, None] * N_FEATURES + offsets).ravel()
-    weights = np.repeat(increment, 3)
-    rows = stop - start
-    return np.bincount(flat, weights=weights, minlength=rows * N_FEATURES).reshape(
-        rows, N_FEATURES)
+@numba.njit(cache=True, nogil=True)
+def _spfh_rows(points, normals, indptr, indices, absolute, start, out
+               ):  # pragma: no cover - compiled
+    """SPFH of the neighbourhoods ``start..start + len(out) - 1`` (centres = rows) into ``out``."""
+    features = np.empty(3)
+    bins = np.empty(3, np.int64)
+    for row in range(out.shape[0]):
+        i = start + row
+        for b in range(N_FEATURES):
+            out[row, b] = 0.0
+        increment = 100.0 / max(float(indptr[i + 1] - indptr[i]) - 1.0, 1.0)
+        for m in range(indptr[i], indptr[i + 1]):
+            j = indices[m]
+            if j == i or not _pair_feature(points[i], normals[i], points[j], normals[j],
+                                           features):
+                continue
+            if absolute:
+                for a in range(3):
+                    features[a] = abs(features[a])
+            _feature_bins(features, bins)
+            for a in range(3):
+                out[row, a * N_BINS + bins[a]] += increment
 
 
 def fpfh(
@@ -211,29 +252,58 @@ def fpfh(
     Returns
     -------
     (N, 33) float64 array; each 11-bin sub-histogram sums to 100 (all zeros
-    for a point without a valid neighbour).
+    for a point without a valid neighbour). Each point's neighbours are
+    summed in increasing index order (as a sparse matrix product sums them).
     """
     if weighting not in ("pcl", "rusu2009"):
         raise ValueError(f"weighting: expected 'pcl' or 'rusu2009', got {weighting!r}")
     simple = spfh(points, normals, hoods, absolute=absolute)
-    n = len(points)
-    out = np.empty((n, N_FEATURES))
-    for start, stop in _row_chunks(hoods):
-        owner, neighbour = _chunk_pairs(hoods, start, stop)
-        distance = np.linalg.norm(points[owner] - points[neighbour], axis=1)
-        keep = distance > 0
-        owner, neighbour, distance = owner[keep] - start, neighbour[keep], distance[keep]
-        if weighting == "pcl":
-            weights = 1.0 / distance**2
-        else:
-            counts = np.bincount(owner, minlength=stop - start)
-            weights = 1.0 / (distance * np.maximum(counts[owner], 1))
-        matrix = sparse.csr_matrix((weights, (owner, neighbour)), shape=(stop - start, n))
-        histogram = matrix @ simple
-        if weighting == "rusu2009":
-            histogram = histogram + simple[start:stop]
-        out[start:stop] = normalise_subhistograms(histogram)
+    points = _contiguous(points)
+    out = np.empty((len(points), N_FEATURES))
+
+    def rows(start: int, stop: int) -> None:
+        _weighted_rows(points, simple, hoods.indptr, hoods.indices, weighting == "pcl", start,
+                       out[start:stop])
+        out[start:stop] = normalise_subhistograms(out[start:stop])
+
+    over_row_blocks(len(points), rows)
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _weighted_rows(points, simple, indptr, indices, squared, start, out
+                   ):  # pragma: no cover - compiled
+    """FPFH weighting of the neighbourhoods ``start..start + len(out) - 1`` before the
+    sub-histogram normalisation: ``squared`` PCL's ``1 / d^2``, else Rusu 2009's."""
+    for row in range(out.shape[0]):
+        i = start + row
+        for b in range(N_FEATURES):
+            out[row, b] = 0.0
+        members = indices[indptr[i]:indptr[i + 1]]
+        others = 0
+        for j in members:
+            if j != i and _distance(points, i, j) > 0:
+                others += 1
+        for j in np.sort(members):
+            if j == i:
+                continue
+            distance = _distance(points, i, j)
+            if not distance > 0:
+                continue
+            weight = 1.0 / distance**2 if squared else 1.0 / (distance * max(others, 1))
+            for b in range(N_FEATURES):
+                out[row, b] += weight * simple[j, b]
+        if not squared:
+            for b in range(N_FEATURES):
+                out[row, b] = out[row, b] + simple[i, b]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _distance(points, i, j):  # pragma: no cover - compiled
+    d0 = points[i, 0] - points[j, 0]
+    d1 = points[i, 1] - points[j, 1]
+    d2 = points[i, 2] - points[j, 2]
+    return np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
 def normalise_subhistograms(histogram: np.ndarray) -> np.ndarray:

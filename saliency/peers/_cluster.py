@@ -53,19 +53,21 @@ from typing import ClassVar, Literal
 import numba
 import numpy as np
 from scipy import sparse
-from scipy.spatial import cKDTree
 
 from saliency.base import SaliencyMethod, minmax
 from saliency.geometry import (
     ShapeGeometry,
     bounding_radius,
+    build_grid,
     chi_square,
     chi_square_rows,
     estimated_surface_area,
+    over_row_blocks,
     surface_area,
 )
+from saliency.geometry._neighbour_search import _cell_bounds, _first_point
 from saliency.params import Interval, Options, ParameterConstraints
-from saliency.peers._supervoxels import supervoxel_clusters
+from saliency.peers._supervoxels import _group_means, supervoxel_clusters
 
 DistanceUnit = Literal["sqrt_area", "radius"]
 DISTANCE_UNITS = ("sqrt_area", "radius")
@@ -140,8 +142,7 @@ class ClusterSaliency(SaliencyMethod):
         if statistics[3] == 0:  # one descriptor for every cluster: nothing to tell apart
             return np.zeros(shape.n_points)
         probabilities, cluster_weights = cluster_probabilities(
-            x, descriptors, labels, statistics, scaled.tree(), radius
-        )
+            x, descriptors, labels, statistics, radius)
         cluster_saliency = self._cluster_saliency(statistics, cluster_weights)
         return minmax(probabilities @ cluster_saliency)
 
@@ -182,13 +183,8 @@ def cluster_statistics(
         Mean chi-square distance of the mean descriptors to their mean.
     """
     k = int(labels.max()) + 1
-    counts = np.bincount(labels, minlength=k).astype(np.float64)[:, None]
-    centroids = np.zeros((k, 3))
-    np.add.at(centroids, labels, x)
-    centroids /= counts
-    means = np.zeros((k, descriptors.shape[1]))
-    np.add.at(means, labels, descriptors)
-    means /= counts
+    centroids, _ = _group_means(labels, x, k)
+    means, _ = _group_means(labels, descriptors, k)
     spatial_var = float(((centroids - centroids.mean(axis=0)) ** 2).sum(axis=1).mean())
     overall = np.broadcast_to(means.mean(axis=0), means.shape)
     descriptor_var = float(chi_square_rows(overall, means).mean())
@@ -197,7 +193,7 @@ def cluster_statistics(
 
 def cluster_probabilities(
     x: np.ndarray, descriptors: np.ndarray, labels: np.ndarray, statistics: ClusterStatistics,
-    tree: cKDTree, radius: float, levels: int = 3,
+    radius: float, levels: int = 3,
 ) -> tuple[sparse.csr_matrix, np.ndarray]:
     """Soft point-to-cluster assignment over the clusters near each point's own.
 
@@ -208,9 +204,8 @@ def cluster_probabilities(
     labels : (N,) int array, hard cluster labels ``0..K-1``
     statistics : tuple
         :func:`cluster_statistics` of ``x``, ``descriptors`` and ``labels``.
-    tree : cKDTree over ``x``
     radius : float
-        Neighbourhood radius that defines cluster adjacency.
+        Neighbourhood radius that defines cluster adjacency (:func:`cluster_adjacency`).
     levels : int
         Adjacency steps (the authors' ``nlevels = 3``).
 
@@ -221,25 +216,26 @@ def cluster_probabilities(
     """
     n, k = len(x), int(labels.max()) + 1
     centroids, means, spatial_var, descriptor_var = statistics
-    # cluster adjacency: clusters met in the radius neighbourhood of their points
-    pairs = tree.query_pairs(radius, output_type="ndarray")
-    adjacency = sparse.coo_matrix(
-        (np.ones(2 * len(pairs)), (np.r_[labels[pairs[:, 0]], labels[pairs[:, 1]]],
-                                   np.r_[labels[pairs[:, 1]], labels[pairs[:, 0]]])),
-        shape=(k, k),
-    ).tocsr()
+    adjacency = cluster_adjacency(x, labels, radius)
     reach = sparse.identity(k, format="csr")
     step = (adjacency > 0).astype(np.float64) + sparse.identity(k, format="csr")
     for _ in range(levels):
         reach = ((reach @ step) > 0).astype(np.float64)
     reach = reach.tocsr()
     reach.sort_indices()
-    # every point against every cluster reachable from its own, in one pass (point-major)
-    indptr, cluster, exponent = _assignment_exponents(
-        np.ascontiguousarray(x, dtype=np.float64),
-        np.ascontiguousarray(descriptors, dtype=np.float64), labels.astype(np.int64),
-        reach.indptr.astype(np.int64), reach.indices.astype(np.int64), centroids, means,
-        max(spatial_var, 1e-300), max(descriptor_var, 1e-300))
+    # every point against every cluster reachable from its own (point-major), rows in threads
+    labels = labels.astype(np.int64)
+    reach_indptr, reach_indices = reach.indptr.astype(np.int64), reach.indices.astype(np.int64)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.diff(reach_indptr)[labels], out=indptr[1:])
+    cluster = np.empty(indptr[-1], dtype=np.int64)
+    exponent = np.empty(indptr[-1])
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    descriptors = np.ascontiguousarray(descriptors, dtype=np.float64)
+    over_row_blocks(n, lambda start, stop: _assignment_exponents(
+        x, descriptors, labels, reach_indptr, reach_indices, centroids, means,
+        max(spatial_var, 1e-300), max(descriptor_var, 1e-300), indptr, cluster, exponent,
+        start, stop))
     weight = np.exp(exponent)
     weight[np.repeat(np.diff(indptr) <= 1, np.diff(indptr))] = 1.0
     matrix = sparse.csr_matrix((weight, cluster, indptr), shape=(n, k))
@@ -253,18 +249,12 @@ def cluster_probabilities(
 
 @numba.njit(cache=True, nogil=True)
 def _assignment_exponents(x, descriptors, labels, reach_indptr, reach_indices, centroids,
-                          means, spatial_var, descriptor_var):  # pragma: no cover - compiled
-    """``-|x_i - c_k|^2 / (2 s) - 5 chi2(h_i, m_k) / (2 f)`` for every point ``i`` and cluster
-    ``k`` reachable from its own, in CSR form over the points (clusters in ``reach`` order)."""
-    n = labels.shape[0]
-    indptr = np.empty(n + 1, np.int64)
-    indptr[0] = 0
-    for i in range(n):
-        g = labels[i]
-        indptr[i + 1] = indptr[i] + reach_indptr[g + 1] - reach_indptr[g]
-    cluster = np.empty(indptr[n], np.int64)
-    exponent = np.empty(indptr[n])
-    for i in range(n):
+                          means, spatial_var, descriptor_var, indptr, cluster, exponent, start,
+                          stop):  # pragma: no cover - compiled
+    """``-|x_i - c_k|^2 / (2 s) - 5 chi2(h_i, m_k) / (2 f)`` for the points ``start..stop-1``
+    and every cluster ``k`` reachable from their own, into their CSR slots (``indptr``;
+    clusters in ``reach`` order)."""
+    for i in range(start, stop):
         g = labels[i]
         slot = indptr[i]
         for m in range(reach_indptr[g], reach_indptr[g + 1]):
@@ -282,4 +272,64 @@ def _assignment_exponents(x, descriptors, labels, reach_indptr, reach_indices, c
             cluster[slot] = c
             exponent[slot] = -0.5 * spatial / spatial_var - 2.5 * chi2 / descriptor_var
             slot += 1
-    return indptr, cluster, exponent
+
+
+def cluster_adjacency(x: np.ndarray, labels: np.ndarray, radius: float) -> sparse.csr_matrix:
+    """(K, K) 0/1 matrix of the clusters met within ``radius`` of each other's points.
+
+    Clusters ``a`` and ``b`` are adjacent when a point of ``a`` and a point
+    of ``b`` are at most ``radius`` apart (``|p - q|^2 <= radius^2``, as
+    ``cKDTree.query_pairs`` tests it); the diagonal holds every cluster with
+    a point within ``radius`` of another of its points. Found on a grid, each
+    point's ball at a time, so no list of point pairs is ever held.
+
+    Parameters
+    ----------
+    x : (N, 3) float array
+    labels : (N,) int array of clusters ``0..K-1``
+    radius : float, point units (> 0)
+    """
+    k = int(labels.max()) + 1
+    grid = build_grid(x, radius)
+    labels = np.ascontiguousarray(labels, dtype=np.int64)
+    parts = over_row_blocks(len(x), lambda start, stop: _met_clusters(
+        grid.points, grid.order, grid.keys, grid.table, grid.origin, grid.dims, grid.cell,
+        labels, float(radius), k, start, stop))
+    pairs = np.unique(np.concatenate(parts))
+    return sparse.csr_matrix((np.ones(len(pairs)), (pairs // k, pairs % k)), shape=(k, k))
+
+
+@numba.njit(cache=True, nogil=True)
+def _met_clusters(grid_points, order, keys, table, origin, dims, cell, labels, radius, k, start,
+                  stop):  # pragma: no cover - compiled
+    """``a * k + b`` for the clusters ``b`` met in the ball of each point of cluster ``a`` among
+    the grid's points ``start..stop-1`` (each point's distinct clusters once, self excluded)."""
+    lo = np.empty(3, np.int64)
+    hi = np.empty(3, np.int64)
+    seen = np.full(k, -1, np.int64)
+    out = np.empty(max(16, 2 * (stop - start)), np.int64)
+    count = 0
+    r2 = radius * radius
+    for p in range(start, stop):
+        i = order[p]
+        query = grid_points[p]
+        _cell_bounds(query, radius, origin, dims, cell, lo, hi)
+        for cx in range(lo[0], hi[0] + 1):
+            for cy in range(lo[1], hi[1] + 1):
+                base = (cx * dims[1] + cy) * dims[2]
+                first = _first_point(keys, table, base + lo[2])
+                last = _first_point(keys, table, base + hi[2] + 1)
+                for q in range(first, last):
+                    if q == p:
+                        continue
+                    dx = grid_points[q, 0] - query[0]
+                    dy = grid_points[q, 1] - query[1]
+                    dz = grid_points[q, 2] - query[2]
+                    b = labels[order[q]]
+                    if dx * dx + dy * dy + dz * dz <= r2 and seen[b] != p:
+                        seen[b] = p
+                        if count == out.shape[0]:
+                            out = np.concatenate((out, np.empty(out.shape[0], np.int64)))
+                        out[count] = labels[i] * k + b
+                        count += 1
+    return out[:count]

@@ -207,9 +207,14 @@ def _assignment_pass(
     next_spatial, next_fpfh : float
         Largest spatial and chi-square distances of those voxels to their own cluster.
     """
+    centroids = np.ascontiguousarray(centroids)
+    histograms = np.ascontiguousarray(histograms)
+    live = np.flatnonzero(counts > 0)
+    # the non-empty clusters' centres, one contiguous array per axis: the window test vectorises
+    centres = [np.ascontiguousarray(means[live, axis]) for axis in range(3)]
     parts = over_row_blocks(len(centroids), lambda start, stop: _assign_voxels(
-        centroids, histograms, means, counts, labels, best, window_squared, spatial_scale,
-        fpfh_scale, fpfh_importance, start, stop))
+        centroids, histograms, means, labels, best, live, *centres, window_squared,
+        spatial_scale, fpfh_scale, fpfh_importance, start, stop))
     own = [part for part in parts if part[0]]
     if not own:
         return False, 0.0, 0.0
@@ -217,44 +222,87 @@ def _assignment_pass(
 
 
 @numba.njit(cache=True, nogil=True)
-def _assign_voxels(centroids, histograms, means, counts, labels, best, window_squared,
-                   spatial_scale, fpfh_scale, fpfh_importance, start, stop
-                   ):  # pragma: no cover - compiled
+def _assign_voxels(centroids, histograms, means, labels, best, live, centre_x, centre_y,
+                   centre_z, window_squared, spatial_scale, fpfh_scale, fpfh_importance, start,
+                   stop):  # pragma: no cover - compiled
+    """Voxels ``start..stop-1`` of :func:`_assignment_pass`; ``live`` the non-empty clusters
+    (increasing), ``centre_*`` their centres.
+
+    A candidate's chi-square is summed only while it can still win: the
+    distance grows with every term, so a candidate stops once its partial
+    distance reaches the best one so far (or ``best[v]``, which it must beat,
+    or, for a lower label, exceeds the voxel's own cluster's). The labels and
+    the scales are those of the full evaluation, bit for bit.
+    """
     found_own = False
     next_spatial = 0.0
     next_fpfh = 0.0
+    spatial = np.empty(live.shape[0])
     for v in range(start, stop):
+        x0, x1, x2 = centroids[v, 0], centroids[v, 1], centroids[v, 2]
+        for m in range(live.shape[0]):
+            d0 = x0 - centre_x[m]
+            d1 = x1 - centre_y[m]
+            d2 = x2 - centre_z[m]
+            spatial[m] = d0 * d0 + d1 * d1 + d2 * d2
+        own = labels[v]
+        own_distance = np.inf
+        in_own_window = False
+        own_slot = np.searchsorted(live, own) if own >= 0 else live.shape[0]
+        if own_slot < live.shape[0] and live[own_slot] == own and (
+                spatial[own_slot] <= window_squared):
+            chi2 = _chi2_below(histograms, means, v, own, spatial[own_slot], np.inf,
+                               spatial_scale, fpfh_scale, fpfh_importance)
+            own_distance = spatial[own_slot] / spatial_scale + fpfh_importance * chi2 / fpfh_scale
+            in_own_window = True
+            if not found_own or spatial[own_slot] > next_spatial:
+                next_spatial = spatial[own_slot]
+            if not found_own or chi2 > next_fpfh:
+                next_fpfh = chi2
+            found_own = True
         candidate = -1
         candidate_distance = np.inf
-        for c in range(means.shape[0]):
-            if counts[c] <= 0:
+        for m in range(live.shape[0]):
+            if not spatial[m] <= window_squared:
                 continue
-            d0 = centroids[v, 0] - means[c, 0]
-            d1 = centroids[v, 1] - means[c, 1]
-            d2 = centroids[v, 2] - means[c, 2]
-            spatial = d0 * d0 + d1 * d1 + d2 * d2
-            if not spatial <= window_squared:
+            c = live[m]
+            if c == own:
+                if own_distance < candidate_distance:
+                    candidate_distance = own_distance
+                    candidate = c
                 continue
-            chi2 = 0.0
-            for k in range(histograms.shape[1]):
-                s = histograms[v, k] + means[c, 3 + k]
-                if s > 0.0:
-                    d = histograms[v, k] - means[c, 3 + k]
-                    chi2 += d * d / s
-            distance = spatial / spatial_scale + fpfh_importance * chi2 / fpfh_scale
-            if labels[v] == c:
-                if not found_own or spatial > next_spatial:
-                    next_spatial = spatial
-                if not found_own or chi2 > next_fpfh:
-                    next_fpfh = chi2
-                found_own = True
-            if distance < candidate_distance:
+            # a lower label than the own cluster's wins a tie with it, a higher one comes after
+            bound = min(candidate_distance, best[v])
+            if c < own and in_own_window:
+                bound = min(bound, np.nextafter(own_distance, np.inf))
+            chi2 = _chi2_below(histograms, means, v, c, spatial[m], bound, spatial_scale,
+                               fpfh_scale, fpfh_importance)
+            distance = spatial[m] / spatial_scale + fpfh_importance * chi2 / fpfh_scale
+            if distance < candidate_distance and distance < bound:
                 candidate_distance = distance
                 candidate = c
         if candidate >= 0 and candidate_distance < best[v]:
             labels[v] = candidate
             best[v] = candidate_distance
     return found_own, next_spatial, next_fpfh
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _chi2_below(histograms, means, v, c, spatial, bound, spatial_scale, fpfh_scale,
+                fpfh_importance):  # pragma: no cover - compiled
+    """Chi-square of voxel ``v`` to cluster ``c``, summed in bin order; the partial sum as
+    soon as the distance ``spatial / s + w chi2 / f`` reaches ``bound`` (checked before each
+    11-bin sub-histogram: every term is >= 0, so the partial distance never exceeds the full)."""
+    chi2 = 0.0
+    for k in range(histograms.shape[1]):
+        if k % 11 == 0 and not (
+                spatial / spatial_scale + fpfh_importance * chi2 / fpfh_scale < bound):
+            return chi2
+        s = histograms[v, k] + means[c, 3 + k]
+        if s > 0.0:
+            d = histograms[v, k] - means[c, 3 + k]
+            chi2 += d * d / s
+    return chi2
 
 
 def _enforce_connectivity(centroids: np.ndarray, tree: cKDTree, labels: np.ndarray) -> np.ndarray:
