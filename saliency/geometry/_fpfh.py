@@ -35,6 +35,7 @@ import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
+from saliency.geometry._neighbour_search import ball_counts, build_grid, in_cell_order
 from saliency.geometry._neighbourhoods import Neighbourhoods
 from saliency.geometry._row_blocks import kernel_threads, over_row_blocks
 
@@ -275,16 +276,24 @@ def _weighted_rows(points, simple, indptr, indices, squared, start, out
                    ):  # pragma: no cover - compiled
     """FPFH weighting of the neighbourhoods ``start..start + len(out) - 1`` before the
     sub-histogram normalisation: ``squared`` PCL's ``1 / d^2``, else Rusu 2009's."""
+    largest = 0
+    for row in range(out.shape[0]):
+        largest = max(largest, indptr[start + row + 1] - indptr[start + row])
+    members = np.empty(largest, indices.dtype)
     for row in range(out.shape[0]):
         i = start + row
         for b in range(N_FEATURES):
             out[row, b] = 0.0
-        members = indices[indptr[i]:indptr[i + 1]]
+        size = indptr[i + 1] - indptr[i]
+        members[:size] = indices[indptr[i]:indptr[i + 1]]
+        members[:size].sort()
         others = 0
-        for j in members:
+        for m in range(size):
+            j = members[m]
             if j != i and _distance(points, i, j) > 0:
                 others += 1
-        for j in np.sort(members):
+        for m in range(size):
+            j = members[m]
             if j == i:
                 continue
             distance = _distance(points, i, j)
@@ -432,9 +441,9 @@ def density_neighbours(tree: cKDTree, points: np.ndarray, radius: float) -> tupl
     reaches :data:`MIN_DENSITY`. The count is monotone in the radius, so the
     first step that reaches it is found from a prediction (the nearest
     neighbours of a strided sample of points) checked against the exact
-    counts at that step and the one before, both from one dual-tree pair
-    count: the same ``(n, radius)`` as counting at every step, in one count
-    instead of one per step.
+    counts at that step and the one before, both from one grid
+    (:func:`ordered_pairs_within`): the same ``(n, radius)`` as counting at
+    every step, in one count instead of one per step.
 
     Returns
     -------
@@ -455,9 +464,8 @@ def density_neighbours(tree: cKDTree, points: np.ndarray, radius: float) -> tupl
     def mean_count(step: int) -> int:
         if step not in counted:
             steps = [s for s in (step - 1, step, step + 1) if s >= 0 and s not in counted]
-            # ordered pairs within each radius, self-pairs included: the sum of the ball counts
-            pairs = tree.count_neighbors(tree, np.array([at(s) for s in steps]))
-            for s, total in zip(steps, np.atleast_1d(pairs), strict=True):
+            pairs = ordered_pairs_within(points, [at(s) for s in steps])
+            for s, total in zip(steps, pairs, strict=True):
                 counted[s] = int((int(total) - len(points)) // len(points))
         return counted[step]
 
@@ -467,6 +475,23 @@ def density_neighbours(tree: cKDTree, points: np.ndarray, radius: float) -> tupl
     while step > 0 and mean_count(step - 1) >= MIN_DENSITY:
         step -= 1
     return mean_count(step), at(step)
+
+
+def ordered_pairs_within(points: np.ndarray, radii: list[float]) -> list[int]:
+    """Ordered point pairs at most each radius apart, self-pairs included (the sum of the
+    ball counts): ``cKDTree.count_neighbors(tree, radii)`` of the tree with itself.
+
+    The balls are counted on a grid (:func:`saliency.geometry.ball_counts`), in
+    blocks of points in threads, with the same test as the tree,
+    ``|p - q|^2 <= r^2``.
+    """
+    grid = in_cell_order(build_grid(points, max(radii)))
+    totals = []
+    for radius in radii:
+        parts = over_row_blocks(len(points), lambda start, stop, radius=radius: int(
+            ball_counts(grid, grid.points[start:stop], radius).sum()))
+        totals.append(sum(parts))
+    return totals
 
 
 def _predicted_density_step(tree: cKDTree, points: np.ndarray, at) -> int:

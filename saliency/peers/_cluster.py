@@ -217,15 +217,9 @@ def cluster_probabilities(
     n, k = len(x), int(labels.max()) + 1
     centroids, means, spatial_var, descriptor_var = statistics
     adjacency = cluster_adjacency(x, labels, radius)
-    reach = sparse.identity(k, format="csr")
-    step = (adjacency > 0).astype(np.float64) + sparse.identity(k, format="csr")
-    for _ in range(levels):
-        reach = ((reach @ step) > 0).astype(np.float64)
-    reach = reach.tocsr()
-    reach.sort_indices()
+    reach_indptr, reach_indices = clusters_within(adjacency, levels)
     # every point against every cluster reachable from its own (point-major), rows in threads
     labels = labels.astype(np.int64)
-    reach_indptr, reach_indices = reach.indptr.astype(np.int64), reach.indices.astype(np.int64)
     indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.diff(reach_indptr)[labels], out=indptr[1:])
     cluster = np.empty(indptr[-1], dtype=np.int64)
@@ -245,6 +239,64 @@ def cluster_probabilities(
     row = np.asarray(matrix.sum(axis=1)).ravel()
     matrix = sparse.diags(1.0 / np.maximum(row, 1e-300)) @ matrix
     return matrix.tocsr(), cluster_weights
+
+
+def clusters_within(adjacency: sparse.csr_matrix, levels: int) -> tuple[np.ndarray, np.ndarray]:
+    """The clusters at most ``levels`` adjacency steps from each cluster (itself included).
+
+    Parameters
+    ----------
+    adjacency : (K, K) sparse matrix, non-zero where two clusters are adjacent
+    levels : int
+
+    Returns
+    -------
+    indptr : (K + 1,) int64 array
+    indices : int64 array
+        Row ``j`` (``indices[indptr[j]:indptr[j + 1]]``) lists the clusters
+        reachable from ``j``, in increasing order.
+    """
+    adjacency = sparse.csr_matrix(adjacency)
+    adjacency.eliminate_zeros()
+    k = adjacency.shape[0]
+    neighbours_indptr = adjacency.indptr.astype(np.int64)
+    neighbours = adjacency.indices.astype(np.int64)
+    indptr = np.zeros(k + 1, dtype=np.int64)
+    _breadth_first(neighbours_indptr, neighbours, int(levels), indptr, np.empty(0, np.int64))
+    np.cumsum(indptr, out=indptr)
+    indices = np.empty(indptr[-1], dtype=np.int64)
+    _breadth_first(neighbours_indptr, neighbours, int(levels), indptr, indices)
+    return indptr, indices
+
+
+@numba.njit(cache=True, nogil=True)
+def _breadth_first(neighbours_indptr, neighbours, levels, indptr, indices
+                   ):  # pragma: no cover - compiled
+    """Count into ``indptr[j + 1]`` (``indices`` empty), or write sorted into ``indices``, the
+    nodes within ``levels`` steps of every node ``j``."""
+    k = neighbours_indptr.shape[0] - 1
+    stamp = np.full(k, -1, np.int64)
+    queue = np.empty(k, np.int64)
+    for j in range(k):
+        stamp[j] = j
+        queue[0] = j
+        head, tail = 0, 1
+        for _ in range(levels):
+            end = tail
+            while head < end:
+                a = queue[head]
+                head += 1
+                for m in range(neighbours_indptr[a], neighbours_indptr[a + 1]):
+                    b = neighbours[m]
+                    if stamp[b] != j:
+                        stamp[b] = j
+                        queue[tail] = b
+                        tail += 1
+        if indices.shape[0] == 0:
+            indptr[j + 1] = tail
+        else:
+            found = np.sort(queue[:tail])
+            indices[indptr[j]:indptr[j] + tail] = found
 
 
 @numba.njit(cache=True, nogil=True)

@@ -28,7 +28,7 @@ import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
-from saliency.geometry import chi_square_rows, over_row_blocks
+from saliency.geometry import chi_square_rows, kernel_threads, over_row_blocks
 
 MAX_PASSES = 30
 """K-means passes (the authors' ``max_iters``)."""
@@ -61,8 +61,11 @@ def _group_sums(labels, values, n_groups):  # pragma: no cover - compiled
 def _grid_cells(points: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
     """Integer grid cell of every point and the inverse map to unique occupied cells."""
     keys = np.floor(points / cell).astype(np.int64)
-    unique, inverse = np.unique(keys, axis=0, return_inverse=True)
-    return unique, inverse.ravel()
+    low = keys.min(axis=0)
+    # one integer per cell, increasing with the cell's (x, y, z) in lexicographic order
+    linear = np.ravel_multi_index((keys - low).T, keys.max(axis=0) - low + 1)
+    unique, inverse = np.unique(linear, return_inverse=True)
+    return np.column_stack(np.unravel_index(unique, keys.max(axis=0) - low + 1)) + low, inverse
 
 
 def supervoxel_clusters(
@@ -165,6 +168,7 @@ def _local_kmeans(
     """The authors' ``runKmeans``: windowed assignment, normalisers from the previous pass."""
     labels = labels.copy()
     features = np.hstack([centroids, histograms])
+    centroids, histograms = np.ascontiguousarray(centroids), np.ascontiguousarray(histograms)
     means, counts = _group_means(labels, features, n_clusters)
     own = labels >= 0
     spatial_scale = float(((centroids[own] - means[labels[own], :3]) ** 2).sum(axis=1).max())
@@ -207,8 +211,6 @@ def _assignment_pass(
     next_spatial, next_fpfh : float
         Largest spatial and chi-square distances of those voxels to their own cluster.
     """
-    centroids = np.ascontiguousarray(centroids)
-    histograms = np.ascontiguousarray(histograms)
     live = np.flatnonzero(counts > 0)
     # the non-empty clusters' centres, one contiguous array per axis: the window test vectorises
     centres = [np.ascontiguousarray(means[live, axis]) for axis in range(3)]
@@ -308,7 +310,7 @@ def _chi2_below(histograms, means, v, c, spatial, bound, spatial_scale, fpfh_sca
 def _enforce_connectivity(centroids: np.ndarray, tree: cKDTree, labels: np.ndarray) -> np.ndarray:
     """Move voxels with fewer than 3 of their 9 nearest voxels in their own cluster."""
     k = min(9, len(centroids))
-    _, neighbours = tree.query(centroids, k=k)
+    _, neighbours = tree.query(centroids, k=k, workers=kernel_threads())
     neighbour_labels = labels[neighbours]
     similar = (neighbour_labels == labels[:, None]).sum(axis=1)
     move = (labels >= 0) & (similar < k // 3)
