@@ -237,3 +237,4 @@ def test_density_neighbours_is_the_step_by_step_loop(radius):
     points = np.vstack([rng.normal(scale=0.02, size=(3000, 3)), rng.uniform(-1, 1, (2000, 3))])
     tree = cKDTree(points)
     assert density_neighbours(tree, points, radius) == _density_step_by_step(tree, points, radius)
+

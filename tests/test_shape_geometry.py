@@ -23,7 +23,7 @@ from saliency.geometry import (
     radius_neighbourhoods,
 )
 from tests.benchmark_fixtures import TinyDataset, counting
-from tests.shapes import fibonacci_sphere
+from tests.shapes import fibonacci_sphere, spiky_sphere
 
 SQUARE = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]])
 SQUARE_FACES = np.array([[0, 1, 2], [0, 2, 3]])
@@ -178,3 +178,20 @@ def test_large_fpfh_neighbourhoods_are_not_kept(cloud, monkeypatch):
     k = min(int(1.2 * n), len(cloud)) - 1
     assert k not in (n - 1, min(n, 30))  # not also the normals' neighbourhoods
     assert ("knn", k) not in shape._cache
+
+
+def test_point_set_fpfh_is_the_same_when_the_neighbourhoods_are_too_many_to_keep(monkeypatch):
+    """Past the kept size, PCA and FPFH neighbourhoods are made by chunks and dropped:
+    normals and descriptors must not change a bit."""
+    from saliency.geometry import _neighbourhoods as neighbourhoods
+
+    points = spiky_sphere(3000)[0]
+    kept = ShapeGeometry(points).point_set_fpfh(0.05)
+    monkeypatch.setattr(shape_module, "KEPT_FPFH_ENTRIES", 100)
+    monkeypatch.setattr(shape_module, "KNN_QUERY_ENTRIES", 2000)
+    assert neighbourhoods.KNN_QUERY_ENTRIES > 2000  # the chunks are smaller than usual
+    dropped_shape = ShapeGeometry(points)
+    dropped = dropped_shape.point_set_fpfh(0.05)
+    np.testing.assert_array_equal(dropped.normals, kept.normals)
+    np.testing.assert_array_equal(dropped.descriptors, kept.descriptors)
+    assert not any(key[0] == "knn" for key in dropped_shape._cache)

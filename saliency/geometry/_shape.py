@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
 
 import numpy as np
@@ -14,6 +14,7 @@ from saliency.geometry._curvature import quadric_curvatures
 from saliency.geometry._fpfh import MIN_DENSITY, PointSetDescriptors, density_neighbours, fpfh
 from saliency.geometry._mesh import mean_curvature, vertex_adjacency
 from saliency.geometry._neighbourhoods import (
+    KNN_QUERY_ENTRIES,
     Neighbourhoods,
     ball_neighbourhoods,
     effective_radii,
@@ -22,6 +23,7 @@ from saliency.geometry._neighbourhoods import (
 from saliency.geometry._normals import orient_normals, pca_frames
 from saliency.geometry._patches import edge_length_graph, knn_adjacency, over_segment
 from saliency.geometry._points import bounding_radius, validate_faces, validate_points
+from saliency.geometry._row_blocks import kernel_threads
 from saliency.geometry._zernike import zernike_descriptors
 
 T = TypeVar("T")
@@ -183,7 +185,15 @@ class ShapeGeometry:
             Column 0 of the eigenvectors is the unoriented normal.
         """
         k = int(k)
-        return self._once(("pca", k), lambda: pca_frames(self.points, self.knn(k)))
+        if self._keeps_knn(k):
+            return self._once(("pca", k), lambda: pca_frames(self.points, self.knn(k)))
+
+        def in_chunks() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            # too many neighbours to keep: each chunk's are found, used and dropped
+            parts = [pca_frames(self.points, hoods) for hoods in self._knn_chunks(k)]
+            return tuple(np.concatenate(column) for column in zip(*parts, strict=True))
+
+        return self._once(("pca", k), in_chunks)
 
     def normals(self, k: int, orientation_k: int = 10) -> np.ndarray:
         """(N, 3) unit PCA normals over ``k`` nearest neighbours, oriented consistently.
@@ -192,8 +202,16 @@ class ShapeGeometry:
         graph of each point's ``orientation_k`` nearest others.
         """
         k, orientation_k = int(k), min(int(orientation_k), self.n_points - 1)
-        return self._once(("normals", k, orientation_k), lambda: orient_normals(
-            self.points, self.pca(k)[2][:, :, 0], neighbours=self.nearest(orientation_k)))
+
+        def compute() -> np.ndarray:
+            if self._keeps_knn(orientation_k):
+                nearest = self.nearest(orientation_k)
+            else:
+                nearest = self._transient_knn(orientation_k).indices.reshape(
+                    self.n_points, orientation_k + 1)[:, 1:]
+            return orient_normals(self.points, self.pca(k)[2][:, :, 0], neighbours=nearest)
+
+        return self._once(("normals", k, orientation_k), compute)
 
     # --------------------------------------------------------------- curvature
     def quadric_curvatures(self, radius: float, k_min: int = 8) -> tuple[np.ndarray, np.ndarray]:
@@ -273,12 +291,41 @@ class ShapeGeometry:
         """:meth:`knn` for the FPFH; not kept beyond :data:`KEPT_FPFH_ENTRIES` entries.
 
         **[choice]** PS and LS share them on a mesh, but at 10^6 points CS's
-        hold ~170 entries a point (1.3 GB): there they are made for each FPFH
-        and dropped, which keeps a method under 2 GB.
+        hold ~120 entries a point (1 GB in int64): there they are made for
+        each FPFH, with 32-bit indices, and dropped, which keeps a method
+        under 2 GB.
         """
-        if self.n_points * (k + 1) <= KEPT_FPFH_ENTRIES:
-            return self.knn(k)
-        return knn_neighbourhoods(self.points, k, tree=self.tree())
+        return self.knn(k) if self._keeps_knn(k) else self._transient_knn(k)
+
+    def _keeps_knn(self, k: int) -> bool:
+        """Whether the ``k``-nearest lists of every point are small enough to keep."""
+        return self.n_points * (k + 1) <= KEPT_FPFH_ENTRIES
+
+    def _knn_chunks(self, k: int, dtype: type = np.int64) -> Iterator[Neighbourhoods]:
+        """:meth:`knn` in consecutive chunks of centres (each chunk's lists, the same as
+        :meth:`knn`'s: each query is answered on its own)."""
+        step = max(1, KNN_QUERY_ENTRIES // (k + 1))
+        for start in range(0, self.n_points, step):
+            stop = min(start + step, self.n_points)
+            distances, neighbours = self.tree().query(self.points[start:stop], k=k + 1,
+                                                      workers=kernel_threads())
+            yield Neighbourhoods(
+                indptr=np.arange(0, (stop - start) * (k + 1) + 1, k + 1, dtype=np.int64),
+                indices=neighbours.astype(dtype).ravel(), radii=distances[:, -1],
+                centres=np.arange(start, stop, dtype=np.int64))
+
+    def _transient_knn(self, k: int) -> Neighbourhoods:
+        """:meth:`knn` with 32-bit indices (while they fit), made by chunks and not kept."""
+        dtype = np.int32 if self.n_points < 2**31 else np.int64
+        indices = np.empty(self.n_points * (k + 1), dtype=dtype)
+        radii = np.empty(self.n_points)
+        for hoods in self._knn_chunks(k, dtype):
+            rows = hoods.centres
+            indices[rows[0] * (k + 1):(rows[-1] + 1) * (k + 1)] = hoods.indices
+            radii[rows] = hoods.radii
+        return Neighbourhoods(
+            indptr=np.arange(0, self.n_points * (k + 1) + 1, k + 1, dtype=np.int64),
+            indices=indices, radii=radii, centres=np.arange(self.n_points, dtype=np.int64))
 
     # ------------------------------------------------------------------- areas
     def triangle_areas(self) -> np.ndarray:
