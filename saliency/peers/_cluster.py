@@ -220,25 +220,115 @@ def cluster_probabilities(
     reach_indptr, reach_indices = clusters_within(adjacency, levels)
     # every point against every cluster reachable from its own (point-major), rows in threads
     labels = labels.astype(np.int64)
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.diff(reach_indptr)[labels], out=indptr[1:])
-    cluster = np.empty(indptr[-1], dtype=np.int64)
-    exponent = np.empty(indptr[-1])
+    sizes = np.diff(reach_indptr)[labels]
+    total = int(sizes.sum())
+    # 32-bit CSR while it fits (the weights are the only other array of that length)
+    index = np.int32 if max(total, k) < 2**31 - 1 else np.int64
+    indptr = np.zeros(n + 1, dtype=index)
+    np.cumsum(sizes, out=indptr[1:])
+    cluster = np.empty(total, dtype=index)
+    weight = np.empty(total)
     x = np.ascontiguousarray(x, dtype=np.float64)
     descriptors = np.ascontiguousarray(descriptors, dtype=np.float64)
     over_row_blocks(n, lambda start, stop: _assignment_exponents(
         x, descriptors, labels, reach_indptr, reach_indices, centroids, means,
-        max(spatial_var, 1e-300), max(descriptor_var, 1e-300), indptr, cluster, exponent,
+        max(spatial_var, 1e-300), max(descriptor_var, 1e-300), indptr, cluster, weight,
         start, stop))
-    weight = np.exp(exponent)
-    weight[np.repeat(np.diff(indptr) <= 1, np.diff(indptr))] = 1.0
-    matrix = sparse.csr_matrix((weight, cluster, indptr), shape=(n, k))
-    column = np.asarray(matrix.sum(axis=0)).ravel()
+    np.exp(weight, out=weight)
+    weight[np.repeat(sizes <= 1, sizes)] = 1.0
+    # columns, then rows, normalised in place: the values and sums of the sparse products
+    # ``W @ diag(1 / column)`` and ``diag(1 / row) @ (...)`` to the last bit (see _row_sums)
+    column = np.bincount(cluster, weights=weight, minlength=k)
     cluster_weights = column / column.sum()
-    matrix = matrix @ sparse.diags(np.where(column > 0, 1.0 / np.maximum(column, 1e-300), 0.0))
-    row = np.asarray(matrix.sum(axis=1)).ravel()
-    matrix = sparse.diags(1.0 / np.maximum(row, 1e-300)) @ matrix
-    return matrix.tocsr(), cluster_weights
+    inverse_column = np.where(column > 0, 1.0 / np.maximum(column, 1e-300), 0.0)
+    over_row_blocks(n, lambda start, stop: _normalise_rows(
+        weight, cluster, indptr, inverse_column, int(sizes.max(initial=0)), start, stop))
+    return sparse.csr_matrix((weight, cluster, indptr), shape=(n, k)), cluster_weights
+
+
+@numba.njit(cache=True, nogil=True)
+def _normalise_rows(weight, cluster, indptr, inverse_column, largest, start, stop
+                    ):  # pragma: no cover - compiled
+    """Rows ``start..stop-1`` of ``weight`` (CSR) scaled by ``inverse_column``, then by one
+    over their sum, in place.
+
+    Bit for bit what scipy gives for ``diag(1 / row) @ (W @ diag(inverse_column))``: its
+    product keeps the non-zero entries of a row in reverse order, and its row sum is
+    ``np.add.reduceat`` over them (the first entry plus numpy's pairwise sum of the rest);
+    the second product restores the order. Each entry is one product.
+    """
+    kept = np.empty(max(largest, 1))
+    for i in range(start, stop):
+        count = 0
+        for m in range(indptr[i + 1] - 1, indptr[i] - 1, -1):
+            weight[m] = weight[m] * inverse_column[cluster[m]]
+            if weight[m] != 0.0:
+                kept[count] = weight[m]
+                count += 1
+        total = 0.0
+        if count > 0:
+            total = kept[0] + _pairwise_sum(kept, 1, count - 1)
+        scale = 1.0 / max(total, 1e-300)
+        for m in range(indptr[i], indptr[i + 1]):
+            weight[m] = scale * weight[m]
+
+
+@numba.njit(cache=True, nogil=True)
+def _pairwise_sum(values, first, n):  # pragma: no cover - compiled
+    """numpy's pairwise summation of ``values[first:first + n]`` (its ``pairwise_sum``: 8
+    accumulators up to 128 values, beyond that the sum of the two halves, the first half a
+    multiple of 8 long). The halving runs on an explicit stack: numba cannot cache recursion."""
+    if n <= 128:
+        return _block_sum(values, first, n)
+    firsts = np.empty(64, np.int64)
+    sizes = np.empty(64, np.int64)
+    left_done = np.zeros(64, np.bool_)
+    left = np.empty(64)
+    depth = 0
+    firsts[0], sizes[0] = first, n
+    while True:
+        if sizes[depth] > 128:  # descend into the first half
+            half = sizes[depth] // 2
+            half -= half % 8
+            left_done[depth] = False
+            firsts[depth + 1], sizes[depth + 1] = firsts[depth], half
+            depth += 1
+            continue
+        value = _block_sum(values, firsts[depth], sizes[depth])
+        while True:  # hand the value up: a first half waits for its second
+            depth -= 1
+            if depth < 0:
+                return value
+            if not left_done[depth]:
+                left_done[depth] = True
+                left[depth] = value
+                half = sizes[depth] // 2
+                half -= half % 8
+                firsts[depth + 1], sizes[depth + 1] = firsts[depth] + half, sizes[depth] - half
+                depth += 1
+                break
+            value = left[depth] + value
+
+
+@numba.njit(cache=True, nogil=True)
+def _block_sum(values, first, n):  # pragma: no cover - compiled
+    """numpy's ``pairwise_sum`` of at most 128 values."""
+    if n < 8:
+        total = 0.0
+        for i in range(first, first + n):
+            total += values[i]
+        return total
+    r = values[first:first + 8].copy()
+    i = 8
+    while i < n - n % 8:
+        for j in range(8):
+            r[j] += values[first + i + j]
+        i += 8
+    total = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while i < n:
+        total += values[first + i]
+        i += 1
+    return total
 
 
 def clusters_within(adjacency: sparse.csr_matrix, levels: int) -> tuple[np.ndarray, np.ndarray]:
