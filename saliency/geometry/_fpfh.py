@@ -47,6 +47,9 @@ N_FEATURES = 3 * N_BINS
 
 Weighting = Literal["pcl", "rusu2009"]
 
+NORMALISED_ROWS = 1 << 16
+"""Descriptors normalised together (their temporaries: ~3 arrays of 17 MB)."""
+
 TIE_TOLERANCE = 1e-12
 """Cosines closer than this count as equal when choosing the source point of a pair."""
 
@@ -265,7 +268,10 @@ def fpfh(
     def rows(start: int, stop: int) -> None:
         _weighted_rows(points, simple, hoods.indptr, hoods.indices, weighting == "pcl", start,
                        out[start:stop])
-        out[start:stop] = normalise_subhistograms(out[start:stop])
+        # in chunks: the normalisation's temporaries stay small however many the rows
+        for first in range(start, stop, NORMALISED_ROWS):
+            last = min(first + NORMALISED_ROWS, stop)
+            out[first:last] = normalise_subhistograms(out[first:last])
 
     over_row_blocks(len(points), rows)
     return out

@@ -293,17 +293,29 @@ def _assign_voxels(centroids, histograms, means, labels, best, live, centre_x, c
 def _chi2_below(histograms, means, v, c, spatial, bound, spatial_scale, fpfh_scale,
                 fpfh_importance):  # pragma: no cover - compiled
     """Chi-square of voxel ``v`` to cluster ``c``, summed in bin order; the partial sum as
-    soon as the distance ``spatial / s + w chi2 / f`` reaches ``bound`` (checked before each
-    11-bin sub-histogram: every term is >= 0, so the partial distance never exceeds the full)."""
+    soon as the distance ``spatial / s + w chi2 / f`` reaches ``bound`` (every term is >= 0,
+    so the partial distance never exceeds the full one).
+
+    The distance is evaluated, exactly as the caller does, only once the partial sum passes
+    a slightly lower estimate of the chi-square at ``bound``: the estimate decides when to
+    look, never the result.
+    """
+    base = spatial / spatial_scale
+    if not base < bound:
+        return 0.0
+    look = np.inf
+    if fpfh_importance > 0 and bound < np.inf:
+        look = (bound - base) * fpfh_scale / fpfh_importance * (1.0 - 1e-9)
     chi2 = 0.0
     for k in range(histograms.shape[1]):
-        if k % 11 == 0 and not (
-                spatial / spatial_scale + fpfh_importance * chi2 / fpfh_scale < bound):
-            return chi2
         s = histograms[v, k] + means[c, 3 + k]
         if s > 0.0:
             d = histograms[v, k] - means[c, 3 + k]
             chi2 += d * d / s
+            if chi2 > look:
+                if not base + fpfh_importance * chi2 / fpfh_scale < bound:
+                    return chi2
+                look = np.inf
     return chi2
 
 
