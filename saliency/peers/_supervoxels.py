@@ -98,9 +98,9 @@ def supervoxel_clusters(
     """
     _, point_voxel = _grid_cells(points, voxel_size)
     n_voxels = int(point_voxel.max()) + 1
-    features = np.hstack([points, descriptors])
-    voxel_means, _ = _group_means(point_voxel, features, n_voxels)
-    centroids, histograms = voxel_means[:, :3], voxel_means[:, 3:]
+    # each column is summed on its own: no (N, 36) copy of the points and descriptors
+    centroids, _ = _group_means(point_voxel, points, n_voxels)
+    histograms, _ = _group_means(point_voxel, descriptors, n_voxels)
     tree = cKDTree(centroids)
 
     labels = _seed_labels(points, centroids, tree, n_clusters, search_radius)
