@@ -35,7 +35,12 @@ import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
-from saliency.geometry._neighbour_search import ball_counts, build_grid, in_cell_order
+from saliency.geometry._neighbour_search import (
+    _cell_bounds,
+    _first_point,
+    build_grid,
+    in_cell_order,
+)
 from saliency.geometry._neighbourhoods import Neighbourhoods
 from saliency.geometry._row_blocks import kernel_threads, over_row_blocks
 
@@ -487,16 +492,42 @@ def ordered_pairs_within(points: np.ndarray, radii: list[float]) -> list[int]:
     """Ordered point pairs at most each radius apart, self-pairs included (the sum of the
     ball counts): ``cKDTree.count_neighbors(tree, radii)`` of the tree with itself.
 
-    The balls are counted on a grid (:func:`saliency.geometry.ball_counts`), in
-    blocks of points in threads, with the same test as the tree,
-    ``|p - q|^2 <= r^2``.
+    One scan of a grid counts every radius at once, in blocks of points in
+    threads, with the same test as the tree, ``|p - q|^2 <= r^2``.
     """
     grid = in_cell_order(build_grid(points, max(radii)))
-    totals = []
-    for radius in radii:
-        parts = over_row_blocks(len(points), lambda start, stop, radius=radius: int(
-            ball_counts(grid, grid.points[start:stop], radius).sum()))
-        totals.append(sum(parts))
+    radii = np.asarray(radii, dtype=np.float64)
+    parts = over_row_blocks(len(points), lambda start, stop: _ball_totals(
+        grid.points, grid.keys, grid.table, grid.origin, grid.dims, grid.cell, radii, start,
+        stop))
+    return [int(total) for total in np.sum(parts, axis=0)]
+
+
+@numba.njit(cache=True, nogil=True)
+def _ball_totals(grid_points, keys, table, origin, dims, cell, radii, start, stop
+                 ):  # pragma: no cover - compiled
+    """Sum over the grid points ``start..stop-1`` of their ball counts at every radius."""
+    lo = np.empty(3, np.int64)
+    hi = np.empty(3, np.int64)
+    squared = radii * radii
+    reach = radii.max()
+    totals = np.zeros(radii.shape[0], np.int64)
+    for p in range(start, stop):
+        query = grid_points[p]
+        _cell_bounds(query, reach, origin, dims, cell, lo, hi)
+        for cx in range(lo[0], hi[0] + 1):
+            for cy in range(lo[1], hi[1] + 1):
+                base = (cx * dims[1] + cy) * dims[2]
+                first = _first_point(keys, table, base + lo[2])
+                last = _first_point(keys, table, base + hi[2] + 1)
+                for q in range(first, last):
+                    dx = grid_points[q, 0] - query[0]
+                    dy = grid_points[q, 1] - query[1]
+                    dz = grid_points[q, 2] - query[2]
+                    d2 = dx * dx + dy * dy + dz * dz
+                    for r in range(radii.shape[0]):
+                        if d2 <= squared[r]:
+                            totals[r] += 1
     return totals
 
 
