@@ -43,14 +43,14 @@ OVER_TARGET: dict[str, str] = {
     "ls": "its map needs every point's chi-square distance (33 bins) to each of the 1,024 "
           "reference points: 5e8 terms on mesh 336, ~0.55 s of one core in the kernel, "
           "more than 2x SCS (0.05 s) on 2 cores; a smaller reference set changes the map",
-    "cs": "close, not reached: 1.9-2.7x SCS in two runs on a loaded machine (mesh 336 shared "
-          "2.0x/2.2x, 394 shared 1.9x/2.1x, fresh 2.1-2.7x), from 3.3x; CPU time on mesh 336 "
-          "0.49-0.62 s against SCS's 0.23-0.26 s. With FPFH, k-means pass, adjacency, density "
-          "and assignment in kernels, what is left is spread out: 18 k-means passes over "
-          "7,595 voxels x 80 clusters (0.055 s CPU), point-to-cluster chi-square over ~30 "
-          "clusters a point (0.05 s), density counts at 3 radii (0.034 s), two k-d tree knn "
-          "queries (k = 5 for the PCA, 6 for orientation and FPFH: one query would change "
-          "tie order), orientation; fewer passes or clusters would change the map",
+    "cs": "not reached: 1.7-2.9x SCS over three runs at load 5-10 on 2 cores (last run: "
+          "336 fresh 2.9x, shared 2.4x; 394 fresh 1.7x, shared 2.2x), from 3.3x; CPU time on "
+          "mesh 336 0.49-0.62 s against SCS's 0.23-0.26 s. FPFH, k-means pass, adjacency, "
+          "density and assignment are kernels now, and what is left is spread out: 18 "
+          "k-means passes over 7,595 voxels x 80 clusters (0.055 s CPU), point-to-cluster "
+          "chi-square over ~30 clusters a point (0.05 s), two k-d tree knn queries (k = 5 for "
+          "the PCA, 6 for orientation and FPFH: one query would change tie order), the "
+          "orientation; fewer passes or clusters would change the map",
 }
 """Method -> why it misses :data:`TARGET` (measured, see the module docstring)."""
 
