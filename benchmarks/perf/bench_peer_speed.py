@@ -45,10 +45,14 @@ OVER_TARGET: dict[str, str] = {
           "addition, the smallest by a counting threshold, not a partition: 4x faster, map "
           "bit-identical), but its two FPFH scales (normals, knn, pair features, SPFH: "
           "0.88 s of LS's 1.40 s on mesh 336 in one busy run, SCS 0.41 s) alone are ~2x SCS",
-    "cs": "not reached: after the k-means pass, the point-to-cluster weights and the FPFH "
-          "density were made kernels, its time is spread over FPFH at 0.02 R (neighbourhoods "
-          "of its own: knn, normals, pair features), 18-30 k-means passes over every "
-          "(voxel, cluster) pair, and the soft assignment (about 3x SCS)",
+    "cs": "not reached: 1.7-2.9x SCS over three runs at load 5-10 on 2 cores (last run: "
+          "336 fresh 2.9x, shared 2.4x; 394 fresh 1.7x, shared 2.2x), from 3.3x; CPU time on "
+          "mesh 336 0.49-0.62 s against SCS's 0.23-0.26 s. FPFH, k-means pass, adjacency, "
+          "density and assignment are kernels now, and what is left is spread out: 18 "
+          "k-means passes over 7,595 voxels x 80 clusters (0.055 s CPU), point-to-cluster "
+          "chi-square over ~30 clusters a point (0.05 s), two k-d tree knn queries (k = 5 for "
+          "the PCA, 6 for orientation and FPFH: one query would change tie order), the "
+          "orientation; fewer passes or clusters would change the map",
 }
 """Method -> why it misses :data:`TARGET` (measured, see the module docstring)."""
 

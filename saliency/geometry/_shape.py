@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
 
 import numpy as np
@@ -15,6 +15,7 @@ from saliency.geometry._fpfh import MIN_DENSITY, PointSetDescriptors, density_ne
 from saliency.geometry._mesh import mean_curvature, vertex_adjacency
 from saliency.geometry._neighbour_search import ball_counts
 from saliency.geometry._neighbourhoods import (
+    KNN_QUERY_ENTRIES,
     RADIUS_SLACK,
     Neighbourhoods,
     ball_neighbourhoods,
@@ -26,6 +27,7 @@ from saliency.geometry._neighbourhoods import (
 from saliency.geometry._normals import edge_index_type, orient_normals, pca_frames
 from saliency.geometry._patches import edge_length_graph, knn_adjacency, over_segment
 from saliency.geometry._points import bounding_radius, validate_faces, validate_points
+from saliency.geometry._row_blocks import kernel_threads
 from saliency.geometry._zernike import zernike_descriptors
 
 T = TypeVar("T")
@@ -226,7 +228,15 @@ class ShapeGeometry:
             Column 0 of the eigenvectors is the unoriented normal.
         """
         k = int(k)
-        return self._once(("pca", k), lambda: pca_frames(self.points, self.knn(k)))
+
+        def compute() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            if self._keeps_knn(k):
+                return pca_frames(self.points, self.knn(k))
+            # too many neighbours to keep: each chunk's are found, used and dropped
+            parts = [pca_frames(self.points, hoods) for hoods in self._knn_chunks(k)]
+            return tuple(np.concatenate(column) for column in zip(*parts, strict=True))
+
+        return self._kept_if_small(("pca", k), k, compute)
 
     def normals(self, k: int, orientation_k: int = 10) -> np.ndarray:
         """(N, 3) unit PCA normals over ``k`` nearest neighbours, oriented consistently.
@@ -239,8 +249,7 @@ class ShapeGeometry:
         k, orientation_k = int(k), min(int(orientation_k), self.n_points - 1)
 
         def compute() -> np.ndarray:
-            frames = self._kept_if_small(("pca", k), k, lambda: pca_frames(
-                self.points, self._knn_kept_if_small(k)))[2]
+            frames = self.pca(k)[2]
             unoriented = np.ascontiguousarray(frames[:, :, 0])
             del frames  # the (N, 3, 3) eigenvectors, when not kept
             # the orientation graph in 32 bits, so that a list not kept is freed before the sort
@@ -263,11 +272,42 @@ class ShapeGeometry:
             return self._once(key, compute)
         return _read_only(compute())
 
+    def _keeps_knn(self, k: int) -> bool:
+        """Whether the ``k``-nearest lists of every point are kept (small enough, or kept)."""
+        return ("knn", int(k)) in self._cache or self.n_points * (k + 1) <= KEPT_LIST_ENTRIES
+
     def _knn_kept_if_small(self, k: int) -> Neighbourhoods:
-        """:meth:`knn`, not kept beyond :data:`KEPT_LIST_ENTRIES` entries."""
+        """:meth:`knn`; beyond :data:`KEPT_LIST_ENTRIES` entries made by chunks, with 32-bit
+        indices, and not kept (at 10^6 points CS's FPFH lists hold ~120 entries a point:
+        1 GB in int64)."""
         k = int(k)
-        return self._kept_if_small(("knn", k), k, lambda: knn_neighbourhoods(
-            self.points, k, tree=self.tree()))
+        return self.knn(k) if self._keeps_knn(k) else _read_only(self._transient_knn(k))
+
+    def _knn_chunks(self, k: int, dtype: type = np.int64) -> Iterator[Neighbourhoods]:
+        """:meth:`knn` in consecutive chunks of centres (each chunk's lists, the same as
+        :meth:`knn`'s: each query is answered on its own)."""
+        step = max(1, KNN_QUERY_ENTRIES // (k + 1))
+        for start in range(0, self.n_points, step):
+            stop = min(start + step, self.n_points)
+            distances, neighbours = self.tree().query(self.points[start:stop], k=k + 1,
+                                                      workers=kernel_threads())
+            yield Neighbourhoods(
+                indptr=np.arange(0, (stop - start) * (k + 1) + 1, k + 1, dtype=np.int64),
+                indices=neighbours.astype(dtype).ravel(), radii=distances[:, -1],
+                centres=np.arange(start, stop, dtype=np.int64))
+
+    def _transient_knn(self, k: int) -> Neighbourhoods:
+        """:meth:`knn` with 32-bit indices (while they fit), made by chunks."""
+        dtype = np.int32 if self.n_points < 2**31 else np.int64
+        indices = np.empty(self.n_points * (k + 1), dtype=dtype)
+        radii = np.empty(self.n_points)
+        for hoods in self._knn_chunks(k, dtype):
+            rows = hoods.centres
+            indices[rows[0] * (k + 1):(rows[-1] + 1) * (k + 1)] = hoods.indices
+            radii[rows] = hoods.radii
+        return Neighbourhoods(
+            indptr=np.arange(0, self.n_points * (k + 1) + 1, k + 1, dtype=np.int64),
+            indices=indices, radii=radii, centres=np.arange(self.n_points, dtype=np.int64))
 
     # --------------------------------------------------------------- curvature
     def quadric_curvatures(self, radius: float, k_min: int = 8) -> tuple[np.ndarray, np.ndarray]:

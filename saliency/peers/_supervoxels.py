@@ -28,7 +28,7 @@ import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
-from saliency.geometry import chi_square_rows, over_row_blocks
+from saliency.geometry import chi_square_rows, kernel_threads, over_row_blocks
 
 MAX_PASSES = 30
 """K-means passes (the authors' ``max_iters``)."""
@@ -61,8 +61,11 @@ def _group_sums(labels, values, n_groups):  # pragma: no cover - compiled
 def _grid_cells(points: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
     """Integer grid cell of every point and the inverse map to unique occupied cells."""
     keys = np.floor(points / cell).astype(np.int64)
-    unique, inverse = np.unique(keys, axis=0, return_inverse=True)
-    return unique, inverse.ravel()
+    low = keys.min(axis=0)
+    # one integer per cell, increasing with the cell's (x, y, z) in lexicographic order
+    linear = np.ravel_multi_index((keys - low).T, keys.max(axis=0) - low + 1)
+    unique, inverse = np.unique(linear, return_inverse=True)
+    return np.column_stack(np.unravel_index(unique, keys.max(axis=0) - low + 1)) + low, inverse
 
 
 def supervoxel_clusters(
@@ -95,9 +98,9 @@ def supervoxel_clusters(
     """
     _, point_voxel = _grid_cells(points, voxel_size)
     n_voxels = int(point_voxel.max()) + 1
-    features = np.hstack([points, descriptors])
-    voxel_means, _ = _group_means(point_voxel, features, n_voxels)
-    centroids, histograms = voxel_means[:, :3], voxel_means[:, 3:]
+    # each column is summed on its own: no (N, 36) copy of the points and descriptors
+    centroids, _ = _group_means(point_voxel, points, n_voxels)
+    histograms, _ = _group_means(point_voxel, descriptors, n_voxels)
     tree = cKDTree(centroids)
 
     labels = _seed_labels(points, centroids, tree, n_clusters, search_radius)
@@ -165,6 +168,7 @@ def _local_kmeans(
     """The authors' ``runKmeans``: windowed assignment, normalisers from the previous pass."""
     labels = labels.copy()
     features = np.hstack([centroids, histograms])
+    centroids, histograms = np.ascontiguousarray(centroids), np.ascontiguousarray(histograms)
     means, counts = _group_means(labels, features, n_clusters)
     own = labels >= 0
     spatial_scale = float(((centroids[own] - means[labels[own], :3]) ** 2).sum(axis=1).max())
@@ -207,9 +211,12 @@ def _assignment_pass(
     next_spatial, next_fpfh : float
         Largest spatial and chi-square distances of those voxels to their own cluster.
     """
+    live = np.flatnonzero(counts > 0)
+    # the non-empty clusters' centres, one contiguous array per axis: the window test vectorises
+    centres = [np.ascontiguousarray(means[live, axis]) for axis in range(3)]
     parts = over_row_blocks(len(centroids), lambda start, stop: _assign_voxels(
-        centroids, histograms, means, counts, labels, best, window_squared, spatial_scale,
-        fpfh_scale, fpfh_importance, start, stop))
+        centroids, histograms, means, labels, best, live, *centres, window_squared,
+        spatial_scale, fpfh_scale, fpfh_importance, start, stop))
     own = [part for part in parts if part[0]]
     if not own:
         return False, 0.0, 0.0
@@ -217,38 +224,63 @@ def _assignment_pass(
 
 
 @numba.njit(cache=True, nogil=True)
-def _assign_voxels(centroids, histograms, means, counts, labels, best, window_squared,
-                   spatial_scale, fpfh_scale, fpfh_importance, start, stop
-                   ):  # pragma: no cover - compiled
+def _assign_voxels(centroids, histograms, means, labels, best, live, centre_x, centre_y,
+                   centre_z, window_squared, spatial_scale, fpfh_scale, fpfh_importance, start,
+                   stop):  # pragma: no cover - compiled
+    """Voxels ``start..stop-1`` of :func:`_assignment_pass`; ``live`` the non-empty clusters
+    (increasing), ``centre_*`` their centres.
+
+    A candidate's chi-square is summed only while it can still win: the
+    distance grows with every term, so a candidate stops once its partial
+    distance reaches the best one so far (or ``best[v]``, which it must beat,
+    or, for a lower label, exceeds the voxel's own cluster's). The labels and
+    the scales are those of the full evaluation, bit for bit.
+    """
     found_own = False
     next_spatial = 0.0
     next_fpfh = 0.0
+    spatial = np.empty(live.shape[0])
     for v in range(start, stop):
+        x0, x1, x2 = centroids[v, 0], centroids[v, 1], centroids[v, 2]
+        for m in range(live.shape[0]):
+            d0 = x0 - centre_x[m]
+            d1 = x1 - centre_y[m]
+            d2 = x2 - centre_z[m]
+            spatial[m] = d0 * d0 + d1 * d1 + d2 * d2
+        own = labels[v]
+        own_distance = np.inf
+        in_own_window = False
+        own_slot = np.searchsorted(live, own) if own >= 0 else live.shape[0]
+        if own_slot < live.shape[0] and live[own_slot] == own and (
+                spatial[own_slot] <= window_squared):
+            chi2 = _chi2_below(histograms, means, v, own, spatial[own_slot], np.inf,
+                               spatial_scale, fpfh_scale, fpfh_importance)
+            own_distance = spatial[own_slot] / spatial_scale + fpfh_importance * chi2 / fpfh_scale
+            in_own_window = True
+            if not found_own or spatial[own_slot] > next_spatial:
+                next_spatial = spatial[own_slot]
+            if not found_own or chi2 > next_fpfh:
+                next_fpfh = chi2
+            found_own = True
         candidate = -1
         candidate_distance = np.inf
-        for c in range(means.shape[0]):
-            if counts[c] <= 0:
+        for m in range(live.shape[0]):
+            if not spatial[m] <= window_squared:
                 continue
-            d0 = centroids[v, 0] - means[c, 0]
-            d1 = centroids[v, 1] - means[c, 1]
-            d2 = centroids[v, 2] - means[c, 2]
-            spatial = d0 * d0 + d1 * d1 + d2 * d2
-            if not spatial <= window_squared:
+            c = live[m]
+            if c == own:
+                if own_distance < candidate_distance:
+                    candidate_distance = own_distance
+                    candidate = c
                 continue
-            chi2 = 0.0
-            for k in range(histograms.shape[1]):
-                s = histograms[v, k] + means[c, 3 + k]
-                if s > 0.0:
-                    d = histograms[v, k] - means[c, 3 + k]
-                    chi2 += d * d / s
-            distance = spatial / spatial_scale + fpfh_importance * chi2 / fpfh_scale
-            if labels[v] == c:
-                if not found_own or spatial > next_spatial:
-                    next_spatial = spatial
-                if not found_own or chi2 > next_fpfh:
-                    next_fpfh = chi2
-                found_own = True
-            if distance < candidate_distance:
+            # a lower label than the own cluster's wins a tie with it, a higher one comes after
+            bound = min(candidate_distance, best[v])
+            if c < own and in_own_window:
+                bound = min(bound, np.nextafter(own_distance, np.inf))
+            chi2 = _chi2_below(histograms, means, v, c, spatial[m], bound, spatial_scale,
+                               fpfh_scale, fpfh_importance)
+            distance = spatial[m] / spatial_scale + fpfh_importance * chi2 / fpfh_scale
+            if distance < candidate_distance and distance < bound:
                 candidate_distance = distance
                 candidate = c
         if candidate >= 0 and candidate_distance < best[v]:
@@ -257,10 +289,40 @@ def _assign_voxels(centroids, histograms, means, counts, labels, best, window_sq
     return found_own, next_spatial, next_fpfh
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _chi2_below(histograms, means, v, c, spatial, bound, spatial_scale, fpfh_scale,
+                fpfh_importance):  # pragma: no cover - compiled
+    """Chi-square of voxel ``v`` to cluster ``c``, summed in bin order; the partial sum as
+    soon as the distance ``spatial / s + w chi2 / f`` reaches ``bound`` (every term is >= 0,
+    so the partial distance never exceeds the full one).
+
+    The distance is evaluated, exactly as the caller does, only once the partial sum passes
+    a slightly lower estimate of the chi-square at ``bound``: the estimate decides when to
+    look, never the result.
+    """
+    base = spatial / spatial_scale
+    if not base < bound:
+        return 0.0
+    look = np.inf
+    if fpfh_importance > 0 and bound < np.inf:
+        look = (bound - base) * fpfh_scale / fpfh_importance * (1.0 - 1e-9)
+    chi2 = 0.0
+    for k in range(histograms.shape[1]):
+        s = histograms[v, k] + means[c, 3 + k]
+        if s > 0.0:
+            d = histograms[v, k] - means[c, 3 + k]
+            chi2 += d * d / s
+            if chi2 > look:
+                if not base + fpfh_importance * chi2 / fpfh_scale < bound:
+                    return chi2
+                look = np.inf
+    return chi2
+
+
 def _enforce_connectivity(centroids: np.ndarray, tree: cKDTree, labels: np.ndarray) -> np.ndarray:
     """Move voxels with fewer than 3 of their 9 nearest voxels in their own cluster."""
     k = min(9, len(centroids))
-    _, neighbours = tree.query(centroids, k=k)
+    _, neighbours = tree.query(centroids, k=k, workers=kernel_threads())
     neighbour_labels = labels[neighbours]
     similar = (neighbour_labels == labels[:, None]).sum(axis=1)
     move = (labels >= 0) & (similar < k // 3)
