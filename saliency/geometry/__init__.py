@@ -104,6 +104,7 @@ from saliency.geometry._points import (
 from saliency.geometry._row_blocks import (
     kernel_threads,
     over_row_blocks,
+    read_only,
     row_blocks,
     stable_argsort,
     stacked_over_row_blocks,
@@ -182,6 +183,7 @@ __all__ = [
     "quadric_curvatures",
     "quadric_residuals",
     "radius_neighbourhoods",
+    "read_only",
     "row_blocks",
     "smooth_on_graph",
     "spfh",

@@ -23,7 +23,7 @@ import numba
 import numpy as np
 
 from saliency.geometry._points import column_extremes
-from saliency.geometry._row_blocks import over_row_blocks
+from saliency.geometry._row_blocks import over_row_blocks, read_only
 
 # a dense cell table is used while it has at most this many entries per point
 # (or fewer than _DENSE_CELLS_ANYWAY entries, 64 MB)
@@ -466,13 +466,16 @@ def floored_balls(
         own, dtype=np.int64)
     closest = np.full((len(queries), nearest), -1, dtype=np.int64)
 
+    grid_arrays = tuple(read_only(a) for a in (grid.points, grid.order, grid.keys, grid.table))
+    queries = read_only(queries)
+
     def scan(start: int, stop: int) -> np.ndarray:
         # balls hold about k points; the buffer grows when they hold more
         indices = np.empty((stop - start) * (k + 1) if members else 0, dtype=np.int64)
         next_query, used = 0, 0
         while True:
             next_query, used = _floored_ball_scan(
-                grid.points, grid.order, grid.keys, grid.table, grid.origin, grid.dims,
+                *grid_arrays, grid.origin, grid.dims,
                 grid.cell, queries[start:stop], k, float(radius), float(slack), next_query,
                 own[start:stop], kth[start:stop], sizes[start:stop], closest[start:stop],
                 indices, used)

@@ -7,7 +7,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from saliency.geometry._neighbourhoods import Neighbourhoods
-from saliency.geometry._row_blocks import stable_argsort, stacked_over_row_blocks
+from saliency.geometry._row_blocks import read_only, stable_argsort, stacked_over_row_blocks
 from saliency.geometry._small_linalg import symmetric_eigen_3x3
 
 
@@ -35,8 +35,10 @@ def neighbourhood_covariances(
     values = np.ascontiguousarray(values, dtype=np.float64)
     kernel = _centred_moments_3d if values.ndim == 2 and values.shape[1] == 3 else (
         _centred_moments)
+    values, indptr, indices, centres = (read_only(a) for a in (
+        values, hoods.indptr, hoods.indices, hoods.centres))
     return stacked_over_row_blocks(len(hoods.radii), lambda start, stop: kernel(
-        values, hoods.indptr[start:stop + 1], hoods.indices, hoods.centres[start:stop]))
+        values, indptr[start:stop + 1], indices, centres[start:stop]))
 
 
 @numba.njit(cache=True, nogil=True)
@@ -186,7 +188,7 @@ def orient_normals(
     by_weight = stable_argsort(_edge_weights(normals, rows, cols))
     rows, cols = rows[by_weight], cols[by_weight]
     del by_weight
-    return _orient_along_spanning_forest(points, normals, rows, cols)
+    return _orient_along_spanning_forest(read_only(points), read_only(normals), rows, cols)
 
 
 def edge_index_type(n_points: int) -> type[np.signedinteger]:

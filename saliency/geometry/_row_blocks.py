@@ -159,3 +159,17 @@ def _merged_runs(values, first, second):  # pragma: no cover - compiled
             out[slot] = second[j]
             j += 1
     return out
+
+
+def read_only(array: np.ndarray) -> np.ndarray:
+    """A read-only view of ``array`` (no copy), for an input of a numba kernel.
+
+    numba compiles a kernel once per argument type, and a read-only array is
+    a different type from a writable one: a kernel handed the cached,
+    read-only arrays of :class:`~saliency.geometry.ShapeGeometry` by one
+    caller and fresh writable ones by another is compiled twice. Handing it
+    every input as a read-only view makes one type of each.
+    """
+    view = array.view()
+    view.flags.writeable = False
+    return view

@@ -34,7 +34,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from saliency.geometry import over_row_blocks
+from saliency.geometry import over_row_blocks, read_only
 
 _INF_BITS = np.int64(0x7FF0000000000000)
 """Bit pattern of ``+inf``; non-negative floats are ordered as their int64 bit patterns."""
@@ -84,6 +84,9 @@ def distinctness(
     zero_terms = _zero_bin_terms(ref_descriptors)
     zero_used = (zero_terms != 0.0).any(axis=1)
     means = np.empty(len(points))
+    points, descriptors, ref_points, ref_descriptors, zero_terms, zero_used, reference = (
+        read_only(a) for a in (points, descriptors, ref_points, ref_descriptors, zero_terms,
+                               zero_used, reference))
     over_row_blocks(len(points), lambda start, stop: _mean_smallest_dissimilarities(
         points, descriptors, start, stop, ref_points, ref_descriptors, zero_terms, zero_used,
         reference, float(alpha), int(n_similar), metric == "euclidean", means))
