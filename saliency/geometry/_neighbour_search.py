@@ -169,7 +169,7 @@ def _ball_scan(grid_points, order, keys, table, origin, dims, cell, queries, rad
 def _prepare(queries: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     queries = np.ascontiguousarray(queries, dtype=np.float64)
     radii = np.ascontiguousarray(np.broadcast_to(radii, (len(queries),)), dtype=np.float64)
-    return queries, radii
+    return read_only(queries), read_only(radii)  # one compiled type of the kernel
 
 
 def ball_counts(grid: PointGrid, queries: np.ndarray, radii: np.ndarray) -> np.ndarray:

@@ -28,7 +28,7 @@ import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
-from saliency.geometry import chi_square_rows, kernel_threads, over_row_blocks
+from saliency.geometry import chi_square_rows, kernel_threads, over_row_blocks, read_only
 
 MAX_PASSES = 30
 """K-means passes (the authors' ``max_iters``)."""
@@ -38,8 +38,8 @@ def _group_means(
     labels: np.ndarray, values: np.ndarray, n_groups: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """Mean of ``values`` (M, D) per label ``0..n_groups-1`` (labels < 0 ignored), and counts."""
-    sums, counts = _group_sums(np.asarray(labels, dtype=np.int64),
-                               np.ascontiguousarray(values, dtype=np.float64), n_groups)
+    sums, counts = _group_sums(read_only(np.asarray(labels, dtype=np.int64)),
+                               read_only(np.ascontiguousarray(values, dtype=np.float64)), n_groups)
     return sums / np.maximum(counts, 1)[:, None], counts
 
 
