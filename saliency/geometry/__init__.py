@@ -111,7 +111,7 @@ from saliency.geometry._row_blocks import (
 )
 from saliency.geometry._shape import SURFACE_NEIGHBOURS, ShapeGeometry
 from saliency.geometry._small_linalg import cholesky_solve, symmetric_eigen_3x3
-from saliency.geometry._spin_images import spin_images
+from saliency.geometry._spin_images import ball_spin_images, spin_images
 from saliency.geometry._zernike import (
     disk_cells,
     zernike_basis,
@@ -136,6 +136,7 @@ __all__ = [
     "ball_counts",
     "ball_members",
     "ball_neighbourhoods",
+    "ball_spin_images",
     "bounding_radius",
     "build_grid",
     "canonical_order",

@@ -26,7 +26,9 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from saliency.geometry._neighbourhoods import Neighbourhoods
+from saliency.geometry._neighbour_search import _cell_bounds, _first_point
+from saliency.geometry._neighbourhoods import RADIUS_SLACK, Neighbourhoods, neighbourhood_grid
+from saliency.geometry._row_blocks import over_row_blocks, read_only
 
 
 def spin_images(
@@ -111,3 +113,95 @@ def _spin_images(points, normals, indptr, indices, centres, radius, n_alpha, n_b
             out[row, b1 * n_alpha + a0] += fb * (1.0 - fa)
             out[row, b1 * n_alpha + a1] += fb * fa
     return out
+
+
+def ball_spin_images(
+    points: np.ndarray,
+    normals: np.ndarray,
+    centres: np.ndarray,
+    radius: float,
+    n_alpha: int = 8,
+    n_beta: int = 8,
+) -> np.ndarray:
+    """:func:`spin_images` of the balls of ``radius`` around ``centres``, found and binned at once.
+
+    The same images as ``spin_images(points, normals, ball_neighbourhoods(points,
+    np.full(M, radius), centres=centres), radius, ...)``, bit for bit: the
+    ball scan visits the support in the same (grid cell) order and every
+    point is binned as it is found, so no neighbour list is built. Each
+    block of centres runs on its own thread (nogil).
+
+    Parameters
+    ----------
+    points : (N, 3) float array
+    normals : (N, 3) float array, unit normals
+    centres : (M,) int array, point indices
+    radius : float
+        Support radius, point units (> 0).
+    n_alpha, n_beta : int
+        Bins along ``α`` and ``β`` (>= 1).
+
+    Returns
+    -------
+    (M, n_beta * n_alpha) float64 array, as :func:`spin_images`.
+
+    Raises
+    ------
+    ValueError
+        A radius that is not positive, or bin counts below 1.
+    """
+    if not (np.isfinite(radius) and radius > 0):
+        raise ValueError(f"radius: expected a positive length, got {radius!r}")
+    if int(n_alpha) < 1 or int(n_beta) < 1:
+        raise ValueError(f"n_alpha, n_beta: expected >= 1 bins, got {n_alpha!r}, {n_beta!r}")
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    centres = np.asarray(centres, dtype=np.int64)
+    grid = neighbourhood_grid(points, np.full(len(centres), float(radius)))
+    out = np.zeros((len(centres), int(n_beta) * int(n_alpha)))
+    args = tuple(read_only(a) for a in (
+        grid.points, grid.order, grid.keys, grid.table, grid.origin, grid.dims,
+        points, np.ascontiguousarray(normals, dtype=np.float64), centres))
+    over_row_blocks(len(centres), lambda start, stop: _ball_spin_images(
+        *args, grid.cell, start, stop, float(radius), float(radius) * RADIUS_SLACK,
+        int(n_alpha), int(n_beta), out))
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _ball_spin_images(grid_points, order, keys, table, origin, dims, points, normals, centres,
+                      cell, start, stop, radius, reach, n_alpha, n_beta, out):
+    # pragma: no cover - compiled
+    """Rows ``start..stop-1`` of :func:`ball_spin_images` into ``out``: the scan of
+    :func:`saliency.geometry._neighbour_search._ball_scan` (cube of half-side
+    ``reach``), binning as :func:`_spin_images` does."""
+    lo = np.empty(3, np.int64)
+    hi = np.empty(3, np.int64)
+    radius_sq = radius * radius
+    alpha_scale = n_alpha / radius
+    beta_scale = n_beta / (2.0 * radius)
+    for row in range(start, stop):
+        c = centres[row]
+        _cell_bounds(points[c], reach, origin, dims, cell, lo, hi)
+        nx, ny, nz = normals[c, 0], normals[c, 1], normals[c, 2]
+        for cx in range(lo[0], hi[0] + 1):
+            for cy in range(lo[1], hi[1] + 1):
+                base = (cx * dims[1] + cy) * dims[2]
+                first = _first_point(keys, table, base + lo[2])
+                last = _first_point(keys, table, base + hi[2] + 1)
+                for k in range(first, last):
+                    dx = grid_points[k, 0] - points[c, 0]
+                    dy = grid_points[k, 1] - points[c, 1]
+                    dz = grid_points[k, 2] - points[c, 2]
+                    gap_sq = dx * dx + dy * dy + dz * dz
+                    if gap_sq > radius_sq:
+                        continue
+                    beta = nx * dx + ny * dy + nz * dz
+                    alpha = np.sqrt(max(gap_sq - beta * beta, 0.0))
+                    a0, fa = _spread(alpha * alpha_scale, n_alpha)
+                    b0, fb = _spread((beta + radius) * beta_scale, n_beta)
+                    a1 = min(a0 + 1, n_alpha - 1)
+                    b1 = min(b0 + 1, n_beta - 1)
+                    out[row, b0 * n_alpha + a0] += (1.0 - fb) * (1.0 - fa)
+                    out[row, b0 * n_alpha + a1] += (1.0 - fb) * fa
+                    out[row, b1 * n_alpha + a0] += fb * (1.0 - fa)
+                    out[row, b1 * n_alpha + a1] += fb * fa

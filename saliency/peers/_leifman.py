@@ -98,11 +98,10 @@ from threadpoolctl import threadpool_limits
 from saliency.base import SaliencyMethod, minmax
 from saliency.geometry import (
     ShapeGeometry,
-    ball_neighbourhoods,
+    ball_spin_images,
     canonical_order,
     kernel_threads,
     mesh_edges,
-    spin_images,
     vertex_normals,
 )
 from saliency.params import Interval, ListOf, ParameterConstraints
@@ -338,60 +337,86 @@ def farthest_point_sample(points: np.ndarray, start: int, n_samples: int) -> np.
     """(n_samples,) indices of a Euclidean farthest-point sample of ``points`` from ``start``.
 
     Each next sample is the first point of largest squared distance to the
-    samples so far.
+    samples so far. The points are kept in blocks of :data:`_FPS_BLOCK`,
+    consecutive in Morton order so that each block is compact; a new
+    sample updates only the blocks whose bounding box it is nearer to than
+    the block's largest distance so far (the others cannot change), which
+    gives the same sample as updating every point, at a fraction of the cost.
     """
-    columns = np.ascontiguousarray(np.asarray(points, dtype=np.float64).T)
-    return _farthest_point_sample(columns[0], columns[1], columns[2], int(start), int(n_samples))
+    points = np.asarray(points, dtype=np.float64)
+    order = np.argsort(_morton_keys(points), kind="stable")
+    columns = np.ascontiguousarray(points[order].T)
+    return _farthest_point_sample(columns[0], columns[1], columns[2], order,
+                                  int(start), int(n_samples), _FPS_BLOCK)
+
+
+_FPS_BLOCK = 32
+"""Points per block of :func:`farthest_point_sample`'s pruning."""
+
+
+def _morton_keys(points: np.ndarray) -> np.ndarray:
+    """(N,) int64 Morton (z-order) keys of ``points`` quantised to 2^10 cells a side."""
+    low = points.min(axis=0)
+    span = max(float((points.max(axis=0) - low).max()), 1e-300)
+    cells = np.minimum((points - low) * (1023.0 / span), 1023.0).astype(np.int64)
+    keys = np.zeros(len(points), dtype=np.int64)
+    for bit in range(10):  # a loop over the bits of a coordinate
+        for axis in range(3):
+            keys |= ((cells[:, axis] >> bit) & 1) << (3 * bit + axis)
+    return keys
 
 
 @numba.njit(cache=True, nogil=True)
-def _farthest_point_sample(x, y, z, start, n_samples):  # pragma: no cover - compiled
-    """:func:`farthest_point_sample` on the coordinates by column (the loops vectorise)."""
+def _farthest_point_sample(x, y, z, order, start, n_samples, block):
+    # pragma: no cover - compiled
+    """:func:`farthest_point_sample` on the coordinates by column in Morton order.
+
+    ``order[k]`` is the input index of point ``k``; ``start`` and the
+    result are input indices.
+    """
     n = x.shape[0]
+    n_blocks = (n + block - 1) // block
+    position = np.empty(n, np.int64)  # input index -> Morton position
+    for k in range(n):
+        position[order[k]] = k
+    low = np.empty((n_blocks, 3))
+    high = np.empty((n_blocks, 3))
+    for b in range(n_blocks):
+        first, last = b * block, min((b + 1) * block, n)
+        low[b, 0], high[b, 0] = x[first:last].min(), x[first:last].max()
+        low[b, 1], high[b, 1] = y[first:last].min(), y[first:last].max()
+        low[b, 2], high[b, 2] = z[first:last].min(), z[first:last].max()
     out = np.empty(n_samples, dtype=np.int64)
     nearest = np.full(n, np.inf)
-    current = start
+    block_top = np.full(n_blocks, np.inf)
+    current = position[start]
     for s in range(n_samples):
-        out[s] = current
-        _closer(x, y, z, x[current], y[current], z[current], nearest)
-        top = _largest(nearest)
-        current = 0
-        while nearest[current] != top:
-            current += 1
+        out[s] = order[current]
+        px, py, pz = x[current], y[current], z[current]
+        for b in range(n_blocks):
+            gx = max(low[b, 0] - px, 0.0, px - high[b, 0])
+            gy = max(low[b, 1] - py, 0.0, py - high[b, 1])
+            gz = max(low[b, 2] - pz, 0.0, pz - high[b, 2])
+            # the margin covers the rounding of both the bound and the distances
+            if gx * gx + gy * gy + gz * gz > block_top[b] * (1.0 + 1e-9):
+                continue  # every point of the block is at least as near another sample
+            top = -np.inf
+            for i in range(b * block, min((b + 1) * block, n)):
+                dx = x[i] - px
+                dy = y[i] - py
+                dz = z[i] - pz
+                gap = dx * dx + dy * dy + dz * dz
+                nearest[i] = min(nearest[i], gap)
+                top = max(top, nearest[i])
+            block_top[b] = top
+        top = block_top.max()
+        current = -1
+        for b in range(n_blocks):  # the first input index among the points at the top
+            if block_top[b] == top:
+                for i in range(b * block, min((b + 1) * block, n)):
+                    if nearest[i] == top and (current < 0 or order[i] < order[current]):
+                        current = i
     return out
-
-
-@numba.njit(cache=True, nogil=True)
-def _closer(x, y, z, px, py, pz, nearest):  # pragma: no cover - compiled
-    """``nearest = min(nearest, |p - (x, y, z)|²)``, the squares summed x, y, z."""
-    for i in range(x.shape[0]):
-        dx = x[i] - px
-        dy = y[i] - py
-        dz = z[i] - pz
-        gap = dx * dx + dy * dy + dz * dz
-        nearest[i] = min(nearest[i], gap)
-
-
-@numba.njit(cache=True, nogil=True)
-def _largest(values):  # pragma: no cover - compiled
-    """The largest of ``values`` (not NaN), as 8 running maxima over interleaved entries.
-
-    A maximum is exact in any order; 8 independent chains run ~3x faster
-    than one (measured, 15,505 values).
-    """
-    lanes = np.full(8, -np.inf)
-    n = values.shape[0]
-    body = n - n % 8
-    for i in range(0, body, 8):
-        for lane in range(8):
-            v = values[i + lane]
-            lanes[lane] = v if v > lanes[lane] else lanes[lane]
-    top = -np.inf
-    for i in range(body, n):
-        top = values[i] if values[i] > top else top
-    for lane in range(8):
-        top = lanes[lane] if lanes[lane] > top else top
-    return top
 
 
 def pca_reduce(descriptors: np.ndarray, variance: float) -> np.ndarray:
@@ -580,11 +605,8 @@ class LeifmanSaliency(SaliencyMethod):
         query = np.sort(sample)
         n_similar = max(1, round(self.similar_fraction * (n_ref - 1)))
 
-        def scale_images(radius: float) -> np.ndarray:
-            hoods = ball_neighbourhoods(x, np.full(n_query, radius), centres=query)
-            return spin_images(x, normals, hoods, radius, self.n_bins, self.n_bins)
-
-        jobs = [side.submit(scale_images, radius) for radius in radii]
+        jobs = [side.submit(ball_spin_images, x, normals, query, radius, self.n_bins, self.n_bins)
+                for radius in radii]
         total = np.zeros(n_query)
         for job in jobs:  # a loop over the few scales, in order
             images = job.result()
