@@ -173,21 +173,36 @@ def _ball_spin_images(grid_points, order, keys, table, origin, dims, points, nor
     # pragma: no cover - compiled
     """Rows ``start..stop-1`` of :func:`ball_spin_images` into ``out``: the scan of
     :func:`saliency.geometry._neighbour_search._ball_scan` (cube of half-side
-    ``reach``), binning as :func:`_spin_images` does."""
+    ``reach``, only the cells of each column the ball of ``reach`` meets),
+    binning as :func:`_spin_images` does."""
     lo = np.empty(3, np.int64)
     hi = np.empty(3, np.int64)
     radius_sq = radius * radius
+    reach_sq = reach * reach
     alpha_scale = n_alpha / radius
     beta_scale = n_beta / (2.0 * radius)
     for row in range(start, stop):
         c = centres[row]
         _cell_bounds(points[c], reach, origin, dims, cell, lo, hi)
         nx, ny, nz = normals[c, 0], normals[c, 1], normals[c, 2]
+        qx, qy, qz = points[c, 0], points[c, 1], points[c, 2]
         for cx in range(lo[0], hi[0] + 1):
+            gx = max(origin[0] + cx * cell - qx, 0.0, qx - (origin[0] + (cx + 1) * cell))
             for cy in range(lo[1], hi[1] + 1):
+                # only the cells of the column the ball reaches: the members within
+                # ``radius`` are the same, in the same order (``reach`` has slack)
+                gy = max(origin[1] + cy * cell - qy, 0.0, qy - (origin[1] + (cy + 1) * cell))
+                left = reach_sq - gx * gx - gy * gy
+                if left < 0.0:
+                    continue
+                half = np.sqrt(left)
+                z_lo = max(np.int64(np.floor((qz - half - origin[2]) / cell)), lo[2])
+                z_hi = min(np.int64(np.floor((qz + half - origin[2]) / cell)), hi[2])
+                if z_lo > z_hi:
+                    continue
                 base = (cx * dims[1] + cy) * dims[2]
-                first = _first_point(keys, table, base + lo[2])
-                last = _first_point(keys, table, base + hi[2] + 1)
+                first = _first_point(keys, table, base + z_lo)
+                last = _first_point(keys, table, base + z_hi + 1)
                 for k in range(first, last):
                     dx = grid_points[k, 0] - points[c, 0]
                     dy = grid_points[k, 1] - points[c, 1]

@@ -83,8 +83,10 @@ so the map of a permuted input is the permuted map.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import AbstractContextManager
 from numbers import Integral, Real
 from typing import ClassVar, TypeVar
 
@@ -93,7 +95,7 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse import csgraph
 from scipy.spatial import ConvexHull, QhullError, cKDTree
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from saliency.base import SaliencyMethod, minmax
 from saliency.geometry import (
@@ -114,6 +116,17 @@ NORMAL_NEIGHBOURS = 16
 """Neighbours of the PCA normals of a bare cloud."""
 
 Result = TypeVar("Result")
+
+
+@functools.cache
+def _blas_controller() -> ThreadpoolController:
+    return ThreadpoolController()
+
+
+def _one_blas_thread() -> AbstractContextManager[object]:
+    """``threadpool_limits(1, user_api="blas")`` without its search of the loaded libraries
+    (4-15 ms a call, each time: the controller that found them is kept)."""
+    return _blas_controller().limit(limits=1, user_api="blas")
 
 
 # ------------------------------------------------------------------ the graph
@@ -245,7 +258,7 @@ def landmark_mds(distances: np.ndarray, landmarks: np.ndarray, dim: int = 3) -> 
     centring = np.eye(n_land) - 1.0 / n_land
     gram = -0.5 * centring @ among @ centring
     # (L, L) with L = 32: BLAS threads cost more than they save (65 ms, not 1, on a busy machine)
-    with threadpool_limits(1, user_api="blas"):
+    with _one_blas_thread():
         values, vectors = np.linalg.eigh(gram)
     order = np.argsort(values)[::-1][:dim]
     values, vectors = values[order], vectors[:, order]
@@ -435,7 +448,7 @@ def pca_reduce(descriptors: np.ndarray, variance: float) -> np.ndarray:
     centred = descriptors - descriptors.mean(axis=0)
     scatter = centred.T @ centred
     # (B, B) with B = 64: see landmark_mds
-    with threadpool_limits(1, user_api="blas"):
+    with _one_blas_thread():
         values, axes = np.linalg.eigh(scatter)
     values, axes = values[::-1], axes[:, ::-1]
     total = values.sum()
@@ -557,7 +570,7 @@ class LeifmanSaliency(SaliencyMethod):
 
         # the extremities do not depend on the distinctness: on a second thread
         # they overlap its kernels (nogil); all BLAS products here are small
-        with threadpool_limits(1, user_api="blas"), _Side(kernel_threads()) as side:
+        with _one_blas_thread(), _Side(kernel_threads()) as side:
             extremity_job = side.submit(self._extremities, x, faces, start)
             distinct = self._distinctness(x, faces, radii, start, side)
             graph, tips, prominence = extremity_job.result()
