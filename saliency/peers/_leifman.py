@@ -216,21 +216,87 @@ def geodesic_landmarks(
     -------
     landmarks : (L,) int64 array
     distances : (L, N) float64 array, graph geodesic distance from each landmark
+
+    Notes
+    -----
+    One Dijkstra per landmark, in a numba kernel (binary heap): each
+    distance is the smallest ``d(u) + w(u, v)`` over the neighbours ``u``,
+    the same sums as scipy's ``csgraph.dijkstra``, so the same values,
+    without its per-call conversions (5 ms a call on 15,505 vertices).
     """
     n = graph.shape[0]
     n_landmarks = min(int(n_landmarks), n)
+    graph = graph.tocsr()
+    return _geodesic_landmarks(
+        graph.indptr.astype(np.int64), graph.indices.astype(np.int64),
+        graph.data.astype(np.float64), int(start), n_landmarks)
+
+
+@numba.njit(cache=True, nogil=True)
+def _geodesic_landmarks(indptr, indices, weights, start, n_landmarks):
+    # pragma: no cover - compiled
+    """:func:`geodesic_landmarks` on the csr arrays of the graph."""
+    n = indptr.shape[0] - 1
     landmarks = np.empty(n_landmarks, dtype=np.int64)
     distances = np.empty((n_landmarks, n))
     nearest = np.full(n, np.inf)
+    heap_key = np.empty(indices.shape[0] + 1)
+    heap_node = np.empty(indices.shape[0] + 1, np.int64)
+    done = np.empty(n, np.bool_)
     landmarks[0] = start
-    for i in range(n_landmarks):  # one Dijkstra per landmark
-        # the graph is symmetric: as a directed one it gives the same distances, without
-        # the transposed copy an undirected search makes each call (~40 % of its time)
-        distances[i] = csgraph.dijkstra(graph, directed=True, indices=landmarks[i])
-        np.minimum(nearest, distances[i], out=nearest)
+    for i in range(n_landmarks):
+        _dijkstra(indptr, indices, weights, landmarks[i], distances[i], heap_key, heap_node,
+                  done)
+        for v in range(n):
+            nearest[v] = min(nearest[v], distances[i, v])
         if i + 1 < n_landmarks:
             landmarks[i + 1] = np.argmax(nearest)
     return landmarks, distances
+
+
+@numba.njit(cache=True, nogil=True)
+def _dijkstra(indptr, indices, weights, source, dist, heap_key, heap_node, done):
+    # pragma: no cover - compiled
+    """Graph distances from ``source`` into ``dist`` (binary heap, stale entries skipped)."""
+    dist[:] = np.inf
+    done[:] = False
+    dist[source] = 0.0
+    heap_key[0], heap_node[0] = 0.0, source
+    size = 1
+    while size > 0:
+        d, u = heap_key[0], heap_node[0]
+        size -= 1
+        if size > 0:  # the last entry sifted down from the root
+            key, node = heap_key[size], heap_node[size]
+            slot = 0
+            while True:
+                child = 2 * slot + 1
+                if child >= size:
+                    break
+                if child + 1 < size and heap_key[child + 1] < heap_key[child]:
+                    child += 1
+                if heap_key[child] >= key:
+                    break
+                heap_key[slot], heap_node[slot] = heap_key[child], heap_node[child]
+                slot = child
+            heap_key[slot], heap_node[slot] = key, node
+        if done[u]:
+            continue
+        done[u] = True
+        for m in range(indptr[u], indptr[u + 1]):
+            v = indices[m]
+            candidate = d + weights[m]
+            if not done[v] and candidate < dist[v]:
+                dist[v] = candidate
+                slot = size  # sift up
+                size += 1
+                while slot > 0:
+                    parent = (slot - 1) // 2
+                    if heap_key[parent] <= candidate:
+                        break
+                    heap_key[slot], heap_node[slot] = heap_key[parent], heap_node[parent]
+                    slot = parent
+                heap_key[slot], heap_node[slot] = candidate, v
 
 
 def landmark_mds(distances: np.ndarray, landmarks: np.ndarray, dim: int = 3) -> np.ndarray:
