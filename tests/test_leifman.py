@@ -16,6 +16,7 @@ from saliency.peers._leifman import (
     LeifmanSaliency,
     association,
     extremities,
+    farthest_point_sample,
     geodesic_landmarks,
     join_components,
     landmark_mds,
@@ -164,3 +165,32 @@ def test_run_scores_it_and_a_second_run_reads_the_cache(tmp_path, monkeypatch):
     pd.testing.assert_series_equal(first["value"], second["value"])
     # the limbs' tips are what the simulated participants pick
     assert first.loc[first["metric"] == "auc", "value"].item() > 0.7
+
+
+def _brute_farthest_point_sample(points, start, n_samples):
+    """Every point updated each step; the first point of largest squared distance next."""
+    nearest = np.full(len(points), np.inf)
+    out = [start]
+    for _ in range(n_samples - 1):
+        gap = points - points[out[-1]]
+        nearest = np.minimum(nearest, gap[:, 0] ** 2 + gap[:, 1] ** 2 + gap[:, 2] ** 2)
+        out.append(int(np.argmax(nearest)))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("decimals", [None, 1])  # rounded coordinates: many ties
+def test_pruned_farthest_point_sample_is_the_brute_force_one(decimals):
+    points = np.random.default_rng(5).normal(size=(2000, 3))
+    if decimals is not None:
+        points = np.round(points, decimals)
+    expected = _brute_farthest_point_sample(points, 7, 300)
+    assert np.array_equal(farthest_point_sample(points, 7, 300), expected)
+
+
+def test_geodesic_landmarks_match_scipy_dijkstra_bit_for_bit():
+    from scipy.sparse import csgraph
+    graph = surface_graph(np.random.default_rng(6).normal(size=(1500, 3)), None)
+    landmarks, distances = geodesic_landmarks(graph, 3, 6)
+    for landmark, row in zip(landmarks, distances, strict=True):
+        expected = csgraph.dijkstra(graph, directed=False, indices=landmark)
+        assert np.array_equal(row.view(np.int64), expected.view(np.int64))

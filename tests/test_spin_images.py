@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from saliency.geometry import ball_neighbourhoods, spin_images
+from saliency.geometry import ball_neighbourhoods, ball_spin_images, spin_images
 
 
 def test_known_image_with_bilinear_spreading_between_bin_centres():
@@ -62,3 +62,22 @@ def test_bad_arguments_raise():
         spin_images(points, points, hoods, 0.0)
     with pytest.raises(ValueError, match="n_alpha"):
         spin_images(points, points, hoods, 1.0, n_alpha=0)
+
+
+@pytest.mark.parametrize("radius", [0.1, 0.5, 1.5])
+def test_ball_spin_images_are_the_images_of_the_ball_neighbourhoods_bit_for_bit(radius):
+    rng = np.random.default_rng(3)
+    points = rng.normal(size=(3000, 3))
+    normals = rng.normal(size=(3000, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    centres = np.arange(0, 3000, 7)
+    hoods = ball_neighbourhoods(points, np.full(len(centres), radius), centres=centres)
+    expected = spin_images(points, normals, hoods, radius, 6, 5)
+    found = ball_spin_images(points, normals, centres, radius, 6, 5)
+    assert found.shape == (len(centres), 30)
+    assert np.array_equal(found.view(np.int64), expected.view(np.int64))
+
+
+def test_ball_spin_images_reject_a_bad_radius():
+    with pytest.raises(ValueError, match="radius"):
+        ball_spin_images(np.zeros((4, 3)), np.ones((4, 3)), np.arange(4), 0.0)
