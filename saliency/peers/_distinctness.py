@@ -81,8 +81,11 @@ def distinctness(
     # reference coordinates and descriptors by column, so the kernel runs along the references
     ref_points = np.ascontiguousarray(points[reference].T)
     ref_descriptors = np.ascontiguousarray(descriptors[reference].T)
-    zero_terms = _zero_bin_terms(ref_descriptors)
-    zero_used = (zero_terms != 0.0).any(axis=1)
+    if metric == "euclidean":  # the chi-square's zero-bin terms are not used
+        zero_terms, zero_used = np.zeros((0, 0)), np.zeros(0, dtype=bool)
+    else:
+        zero_terms = _zero_bin_terms(ref_descriptors)
+        zero_used = (zero_terms != 0.0).any(axis=1)
     means = np.empty(len(points))
     points, descriptors, ref_points, ref_descriptors, zero_terms, zero_used, reference = (
         read_only(a) for a in (points, descriptors, ref_points, ref_descriptors, zero_terms,
