@@ -169,6 +169,8 @@ def _height_map_moments(points, indptr, indices, centres, radii, cell_index, bas
     vectors = np.empty((3, 3))
     work = np.empty((3, 3))
     heights = np.empty(cell_index.shape[0])
+    moments = np.empty(2 * n_moments)
+    mean = np.empty(3)
     largest = 0
     for i in range(indptr.shape[0] - 1):
         largest = max(largest, indptr[i + 1] - indptr[i])
@@ -182,7 +184,7 @@ def _height_map_moments(points, indptr, indices, centres, radii, cell_index, bas
         if size < 3:
             continue
         centre = centres[i]
-        mean = np.zeros(3)
+        mean[:] = 0.0
         for k in range(start, stop):
             for a in range(3):
                 mean[a] += points[indices[k], a]
@@ -243,11 +245,15 @@ def _height_map_moments(points, indptr, indices, centres, radii, cell_index, bas
         for c in range(cell_index.shape[0]):
             a, b = cell_index[c, 0], cell_index[c, 1]
             heights[c] = weighted[a, b] / total[a, b] if total[a, b] > 1e-12 else mean_height
+        # cells outer, moments inner: each sum still runs over the cells in order, but the
+        # 2 x n_moments sums are independent chains (vectorised) instead of one at a time
+        moments[:] = 0.0
+        for c in range(cell_index.shape[0]):
+            height = heights[c]
+            for q in range(2 * n_moments):
+                moments[q] += height * basis[c, q]
         for q in range(n_moments):
-            re = 0.0
-            im = 0.0
-            for c in range(cell_index.shape[0]):
-                re += heights[c] * basis[c, q]
-                im += heights[c] * basis[c, n_moments + q]
+            re = moments[q]
+            im = moments[n_moments + q]
             out[i, q] = np.sqrt(re * re + im * im)
     return out

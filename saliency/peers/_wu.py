@@ -39,6 +39,7 @@ from typing import ClassVar
 import numba
 import numpy as np
 from scipy.spatial.distance import cdist
+from threadpoolctl import threadpool_limits
 
 from saliency.base import SaliencyMethod, minmax
 from saliency.geometry import (
@@ -86,6 +87,13 @@ def _contrast(points, descriptors, indptr, indices, centres, sigmas):  # pragma:
     out = np.zeros((indptr.shape[0] - 1, n_scales))
     weighted = np.empty(n_scales)
     total = np.empty(n_scales)
+    # per scale: the squared support (2σ)² and the Gaussian's 2σ², as in the sums below
+    support = np.empty(n_scales)
+    spread = np.empty(n_scales)
+    for s in range(n_scales):
+        support[s] = 4.0 * sigmas[s] * sigmas[s]
+        spread[s] = 2.0 * sigmas[s] * sigmas[s]
+    widest = support.max()
     for i in range(indptr.shape[0] - 1):
         centre = centres[i]
         weighted[:] = 0.0
@@ -98,14 +106,16 @@ def _contrast(points, descriptors, indptr, indices, centres, sigmas):  # pragma:
             for a in range(3):
                 delta = points[j, a] - points[centre, a]
                 squared += delta * delta
+            if squared > widest:  # beyond every scale's support: adds nothing
+                continue
             difference = 0.0
             for a in range(descriptors.shape[1]):
                 delta = descriptors[j, a] - descriptors[centre, a]
                 difference += delta * delta
             difference = np.sqrt(difference)
             for s in range(n_scales):
-                if squared <= 4.0 * sigmas[s] * sigmas[s]:
-                    w = np.exp(-squared / (2.0 * sigmas[s] * sigmas[s]))
+                if squared <= support[s]:
+                    w = np.exp(-squared / spread[s])
                     weighted[s] += w * difference
                     total[s] += w
         for s in range(n_scales):
@@ -136,8 +146,7 @@ def descriptor_clusters(descriptors: np.ndarray, count: int,
             centres**2, axis=1)
         labels = np.argmin(distances, axis=1)
         sizes = np.bincount(labels, minlength=len(centres))
-        sums = np.stack([np.bincount(labels, weights=column, minlength=len(centres))
-                         for column in descriptors.T], axis=1)
+        sums = _cluster_sums(descriptors, labels, len(centres))
         kept = sizes > 0
         updated = np.where(kept[:, None], sums / np.maximum(sizes, 1)[:, None], centres)
         if np.array_equal(updated, centres):
@@ -147,9 +156,24 @@ def descriptor_clusters(descriptors: np.ndarray, count: int,
     return np.argmin(distances, axis=1), centres
 
 
+@numba.njit(cache=True, nogil=True)
+def _cluster_sums(descriptors, labels, count):  # pragma: no cover - compiled
+    """(count, K) sums of the descriptors of each label, added in row order.
+
+    The order of ``np.bincount(labels, weights=column)`` for every column, so the same sums.
+    """
+    sums = np.zeros((count, descriptors.shape[1]))
+    for i in range(descriptors.shape[0]):
+        for a in range(descriptors.shape[1]):
+            sums[labels[i], a] += descriptors[i, a]
+    return sums
+
+
 def global_rarity(descriptors: np.ndarray, count: int) -> np.ndarray:
     """Each descriptor's cluster rarity ``Σ_c' (n_c' / N) ‖μ_c − μ_c'‖`` (step 3), (N,) float64."""
-    labels, centres = descriptor_clusters(descriptors, count)
+    # one BLAS thread: the (N, K) x (K, C) products are too small to gain from more
+    with threadpool_limits(1, user_api="blas"):
+        labels, centres = descriptor_clusters(descriptors, count)
     share = np.bincount(labels, minlength=len(centres)) / len(labels)
     separation = cdist(centres, centres)
     return (separation @ share)[labels]
