@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from saliency import make_method
-from saliency.geometry import ball_neighbourhoods
 from saliency.peers._wu import WuSaliency, descriptor_clusters, global_rarity, local_contrast
 
 
@@ -20,10 +19,9 @@ def test_registered_with_defaults():
 def test_local_contrast_by_hand():
     points = np.array([[0.0, 0, 0], [1, 0, 0], [3, 0, 0]])
     descriptors = np.array([[0.0], [2], [5]])
-    hoods = ball_neighbourhoods(points, np.full(3, 10.0))
     # σ = 1: point 0 sees 1 (d = 1, w = e^{-1/2}, Δ = 2) within 2σ, not 2 (d = 3)
     # σ = 2: point 0 sees both: w = e^{-1/8}, e^{-9/8}
-    contrast = local_contrast(points, descriptors, hoods, np.array([1.0, 2.0]))
+    contrast = local_contrast(points, descriptors, np.full(3, 10.0), np.array([1.0, 2.0]))
     w1, w3 = np.exp(-1 / 8), np.exp(-9 / 8)
     np.testing.assert_allclose(contrast[0], [2.0, (2 * w1 + 5 * w3) / (w1 + w3)])
     np.testing.assert_allclose(contrast[2, 0], 3.0)  # 2σ = 2 reaches point 1 only

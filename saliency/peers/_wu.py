@@ -43,30 +43,36 @@ from threadpoolctl import threadpool_limits
 
 from saliency.base import SaliencyMethod, minmax
 from saliency.geometry import (
-    Neighbourhoods,
+    RADIUS_SLACK,
     ShapeGeometry,
     farthest_point_sampling,
+    neighbourhood_grid,
+    read_only,
     smooth_on_graph,
     stacked_over_row_blocks,
 )
+from saliency.geometry._neighbour_search import _cell_bounds, _first_point
 from saliency.params import Interval, ListOf, ParameterConstraints
 
 KMEANS_ITERATIONS = 10
 """Lloyd iterations of the descriptor clustering (step 3)."""
 
 
-def local_contrast(points: np.ndarray, descriptors: np.ndarray, hoods: Neighbourhoods,
+def local_contrast(points: np.ndarray, descriptors: np.ndarray, radii: np.ndarray,
                    sigmas: np.ndarray) -> np.ndarray:
-    """Gaussian-weighted mean descriptor distance of each centre to its surround (step 2).
+    """Gaussian-weighted mean descriptor distance of each point to its surround (step 2).
 
-    Scale ``σ`` takes the members within ``2σ`` of the centre, so one
-    neighbourhood of radius at least ``2 max σ`` serves every scale.
+    Scale ``σ`` takes the members within ``2σ`` of the centre, so one ball
+    of radius at least ``2 max σ`` serves every scale. The balls are those of
+    :func:`saliency.geometry.ball_neighbourhoods` (the same grid, slack and
+    member order), scanned and summed in one pass without keeping their
+    member lists (at 10^6 points a ball of 0.12 R holds ~5,000 points).
 
     Parameters
     ----------
     points : (N, 3) float array
     descriptors : (N, K) float array
-    hoods : Neighbourhoods, one per point (the centre's own entry is skipped)
+    radii : (N,) float array, each point's ball radius, point units
     sigmas : (S,) float array, point units
 
     Returns
@@ -74,53 +80,72 @@ def local_contrast(points: np.ndarray, descriptors: np.ndarray, hoods: Neighbour
     (N, S) float64 array, descriptor units; 0 where no other point lies within ``2σ``.
     """
     points = np.ascontiguousarray(points, dtype=np.float64)
-    descriptors = np.ascontiguousarray(descriptors, dtype=np.float64)
-    sigmas = np.ascontiguousarray(sigmas, dtype=np.float64)
-    return stacked_over_row_blocks(len(hoods.radii), lambda start, stop: _contrast(
-        points, descriptors, hoods.indptr[start:stop + 1], hoods.indices,
-        hoods.centres[start:stop], sigmas))
+    descriptors = read_only(np.ascontiguousarray(descriptors, dtype=np.float64))
+    sigmas = read_only(np.ascontiguousarray(sigmas, dtype=np.float64))
+    radii = np.asarray(radii, dtype=np.float64)
+    if radii.shape != (len(points),):
+        raise ValueError(f"radii: expected shape ({len(points)},), got {radii.shape}")
+    grid = neighbourhood_grid(points, radii)
+    reach = read_only(radii * RADIUS_SLACK)
+    arrays = [read_only(array) for array in (grid.points, grid.order, grid.keys, grid.table,
+                                             grid.origin, grid.dims, points)]
+    return stacked_over_row_blocks(len(points), lambda start, stop: _ball_contrast(
+        *arrays, grid.cell, reach, descriptors, sigmas, start, stop))
 
 
 @numba.njit(cache=True, nogil=True)
-def _contrast(points, descriptors, indptr, indices, centres, sigmas):  # pragma: no cover
+def _ball_contrast(grid_points, order, keys, table, origin, dims, points, cell, reach,
+                   descriptors, sigmas, start, stop):  # pragma: no cover - compiled
+    """Rows ``start:stop`` of :func:`local_contrast`: the ball scan of ``ball_members``
+    (the same cells, in the same order), each member summed as it is found."""
     n_scales = sigmas.shape[0]
-    out = np.zeros((indptr.shape[0] - 1, n_scales))
+    out = np.zeros((stop - start, n_scales))
     weighted = np.empty(n_scales)
     total = np.empty(n_scales)
-    # per scale: the squared support (2σ)² and the Gaussian's 2σ², as in the sums below
+    # per scale: the squared support (2σ)² and the Gaussian's 2σ²
     support = np.empty(n_scales)
     spread = np.empty(n_scales)
     for s in range(n_scales):
         support[s] = 4.0 * sigmas[s] * sigmas[s]
         spread[s] = 2.0 * sigmas[s] * sigmas[s]
     widest = support.max()
-    for i in range(indptr.shape[0] - 1):
-        centre = centres[i]
+    lo = np.empty(3, np.int64)
+    hi = np.empty(3, np.int64)
+    for centre in range(start, stop):
+        query = points[centre]
+        r2 = reach[centre] * reach[centre]
+        _cell_bounds(query, reach[centre], origin, dims, cell, lo, hi)
         weighted[:] = 0.0
         total[:] = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            if j == centre:
-                continue
-            squared = 0.0
-            for a in range(3):
-                delta = points[j, a] - points[centre, a]
-                squared += delta * delta
-            if squared > widest:  # beyond every scale's support: adds nothing
-                continue
-            difference = 0.0
-            for a in range(descriptors.shape[1]):
-                delta = descriptors[j, a] - descriptors[centre, a]
-                difference += delta * delta
-            difference = np.sqrt(difference)
-            for s in range(n_scales):
-                if squared <= support[s]:
-                    w = np.exp(-squared / spread[s])
-                    weighted[s] += w * difference
-                    total[s] += w
+        for cx in range(lo[0], hi[0] + 1):
+            for cy in range(lo[1], hi[1] + 1):
+                base = (cx * dims[1] + cy) * dims[2]
+                first = _first_point(keys, table, base + lo[2])
+                last = _first_point(keys, table, base + hi[2] + 1)
+                for k in range(first, last):
+                    dx = grid_points[k, 0] - query[0]
+                    dy = grid_points[k, 1] - query[1]
+                    dz = grid_points[k, 2] - query[2]
+                    squared = dx * dx + dy * dy + dz * dz
+                    # outside the ball, or beyond every scale's support: adds nothing
+                    if squared > r2 or squared > widest:
+                        continue
+                    j = order[k]
+                    if j == centre:
+                        continue
+                    difference = 0.0
+                    for a in range(descriptors.shape[1]):
+                        delta = descriptors[j, a] - descriptors[centre, a]
+                        difference += delta * delta
+                    difference = np.sqrt(difference)
+                    for s in range(n_scales):
+                        if squared <= support[s]:
+                            w = np.exp(-squared / spread[s])
+                            weighted[s] += w * difference
+                            total[s] += w
         for s in range(n_scales):
             if total[s] > 0:
-                out[i, s] = weighted[s] / total[s]
+                out[centre - start, s] = weighted[s] / total[s]
     return out
 
 
@@ -216,10 +241,9 @@ class WuSaliency(SaliencyMethod):
         bounding = shape.bounding_radius()
         descriptors = shape.zernike_descriptors(self.radius * bounding)
         sigmas = scales * bounding
-        # one neighbour search at the widest support serves every scale (in blocks on a
-        # large cloud: at 10^6 points a ball of 0.12 R holds ~5,000 points)
-        per_scale = shape.over_radius_neighbourhoods(2.0 * sigmas.max(), lambda hoods: (
-            local_contrast(shape.points, descriptors, hoods, sigmas)))
+        # one ball at the widest support serves every scale
+        per_scale = local_contrast(shape.points, descriptors,
+                                   shape.effective_radii(2.0 * sigmas.max()), sigmas)
         contrast = np.mean([minmax(column) for column in per_scale.T], axis=0)
         rarity = minmax(global_rarity(descriptors, int(self.clusters)))
         combined = 0.5 * (contrast + rarity)
