@@ -239,11 +239,15 @@ class WuSaliency(SaliencyMethod):
     def _compute(self, shape: ShapeGeometry) -> np.ndarray:
         scales = np.asarray(self.scales, dtype=np.float64)
         bounding = shape.bounding_radius()
-        descriptors = shape.zernike_descriptors(self.radius * bounding)
+        zernike_radius = self.radius * bounding
+        descriptors = shape.zernike_descriptors(zernike_radius)
         sigmas = scales * bounding
-        # one ball at the widest support serves every scale
-        per_scale = local_contrast(shape.points, descriptors,
-                                   shape.effective_radii(2.0 * sigmas.max()), sigmas)
+        # one ball at the widest support serves every scale; its radius max(2σ, d_8) is
+        # max(2σ, r_zernike, d_8) when 2σ >= r_zernike: the Zernike balls' k-nearest scan serves
+        widest = 2.0 * sigmas.max()
+        radii = (np.maximum(widest, shape.effective_radii(zernike_radius))
+                 if widest >= zernike_radius else shape.effective_radii(widest))
+        per_scale = local_contrast(shape.points, descriptors, radii, sigmas)
         contrast = np.mean([minmax(column) for column in per_scale.T], axis=0)
         rarity = minmax(global_rarity(descriptors, int(self.clusters)))
         combined = 0.5 * (contrast + rarity)
