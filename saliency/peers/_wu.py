@@ -166,10 +166,9 @@ def descriptor_clusters(descriptors: np.ndarray, count: int,
     descriptors = np.asarray(descriptors, dtype=np.float64)
     centres = descriptors[farthest_point_sampling(descriptors, min(count, len(descriptors)))]
     squared_norms = np.sum(descriptors**2, axis=1)
+    doubled = 2.0 * descriptors
+    labels = _nearest_centres(squared_norms, doubled @ centres.T, np.sum(centres**2, axis=1))
     for _ in range(iterations):
-        distances = squared_norms[:, None] - 2.0 * descriptors @ centres.T + np.sum(
-            centres**2, axis=1)
-        labels = np.argmin(distances, axis=1)
         sizes = np.bincount(labels, minlength=len(centres))
         sums = _cluster_sums(descriptors, labels, len(centres))
         kept = sizes > 0
@@ -177,8 +176,26 @@ def descriptor_clusters(descriptors: np.ndarray, count: int,
         if np.array_equal(updated, centres):
             break
         centres = updated
-    distances = squared_norms[:, None] - 2.0 * descriptors @ centres.T + np.sum(centres**2, axis=1)
-    return np.argmin(distances, axis=1), centres
+        labels = _nearest_centres(squared_norms, doubled @ centres.T, np.sum(centres**2, axis=1))
+    return labels, centres
+
+
+@numba.njit(cache=True, nogil=True)
+def _nearest_centres(squared_norms, products, centre_norms):  # pragma: no cover - compiled
+    """(N,) int64 ``argmin_c (|d|² - 2 d·μ_c) + |μ_c|²`` (the first on ties, as ``np.argmin``).
+
+    ``products`` (N, C) holds ``2 d·μ_c``; the same operations as the numpy
+    expression, fused so that no (N, C) temporaries are made.
+    """
+    labels = np.zeros(products.shape[0], dtype=np.int64)
+    for i in range(products.shape[0]):
+        best = (squared_norms[i] - products[i, 0]) + centre_norms[0]
+        for c in range(1, products.shape[1]):
+            distance = (squared_norms[i] - products[i, c]) + centre_norms[c]
+            if distance < best:
+                best = distance
+                labels[i] = c
+    return labels
 
 
 @numba.njit(cache=True, nogil=True)
