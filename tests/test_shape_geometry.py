@@ -193,7 +193,7 @@ def test_large_neighbour_lists_are_not_kept(cloud, monkeypatch):
 
 
 def test_large_ball_lists_are_reduced_in_blocks(cloud, monkeypatch):
-    """Above KEPT_LIST_ENTRIES the balls of Zernike and Wu's contrast go by blocks: same bits."""
+    """Above KEPT_LIST_ENTRIES the Zernike balls go by blocks (Wu keeps none): same bits."""
     whole = ShapeGeometry(cloud)
     radius = 0.5  # about 30 points a ball on the radius-2 sphere
     kept = whole.zernike_descriptors(radius)
