@@ -163,7 +163,7 @@ def descriptor_clusters(descriptors: np.ndarray, count: int,
     labels : (N,) int64, cluster of each descriptor
     centres : (C, K) float64, cluster means
     """
-    descriptors = np.asarray(descriptors, dtype=np.float64)
+    descriptors = read_only(np.asarray(descriptors, dtype=np.float64))  # one kernel type
     centres = descriptors[farthest_point_sampling(descriptors, min(count, len(descriptors)))]
     squared_norms = np.sum(descriptors**2, axis=1)
     doubled = 2.0 * descriptors
