@@ -4,19 +4,19 @@ from __future__ import annotations
 
 import itertools
 import multiprocessing
+import os
+import subprocess
 import sys
 import threading
+from pathlib import Path
 
-import numba
 import numpy as np
 import pytest
 
 import saliency.geometry._row_blocks as row_blocks_module
 from benchmarks.studies.scs_readings import FIRST_BUILD
 from datasets.synthetic import bumpy_sphere_cloud
-from saliency import make_method
 from saliency.geometry import (
-    ShapeGeometry,
     over_row_blocks,
     read_only,
     row_blocks,
@@ -25,7 +25,6 @@ from saliency.geometry import (
 )
 from saliency.geometry._row_blocks import MIN_ROWS_PER_BLOCK
 from saliency.scs import SparseCodingSaliency
-from tests.shapes import spiky_sphere
 
 
 @pytest.fixture
@@ -144,26 +143,37 @@ def test_scs_map_does_not_depend_on_the_thread_count(threads, params):
         assert np.array_equal(SparseCodingSaliency(**params).compute(points), alone)
 
 
-def _compiled_kernels() -> dict[str, numba.core.registry.CPUDispatcher]:
-    return {f"{module.__name__}.{name}": value
-            for module in list(sys.modules.values())
-            if getattr(module, "__name__", "").startswith("saliency")
-            for name, value in vars(module).items()
-            if isinstance(value, numba.core.registry.CPUDispatcher)}
+_ONE_TYPE_CHECK = """
+import sys
+import numba
+from saliency import make_method
+from saliency.geometry import ShapeGeometry
+from tests.shapes import spiky_sphere
+points = spiky_sphere(800)[0]
+for name in ("cs", "ps", "ls", "leifman", "wu"):
+    make_method(name).compute(points)
+    make_method(name).compute(points, geometry=ShapeGeometry(points))
+for module in list(sys.modules.values()):
+    if not getattr(module, "__name__", "").startswith("saliency"):
+        continue
+    for name, kernel in vars(module).items():
+        if isinstance(kernel, numba.core.registry.CPUDispatcher):
+            writable = [tuple(t.copy(readonly=False) if isinstance(t, numba.types.Array) else t
+                              for t in signature) for signature in kernel.signatures]
+            if len(set(writable)) < len(writable):
+                print(module.__name__, name)
+"""
 
 
 def test_kernels_take_one_type_for_cached_and_fresh_inputs():
     # ShapeGeometry's cached arrays are read-only, a caller's own are writable: the kernels get
-    # both as read-only views (read_only), so that numba compiles each kernel once, not twice
-    points = spiky_sphere(800)[0]
-    for name in ("cs", "ps", "ls", "leifman"):
-        make_method(name).compute(points)
-        make_method(name).compute(points, geometry=ShapeGeometry(points))
-    twice = {}
-    for name, kernel in _compiled_kernels().items():
-        writable = [tuple(t.copy(readonly=False) if isinstance(t, numba.types.Array) else t
-                          for t in signature) for signature in kernel.signatures]
-        if len(set(writable)) < len(writable):
-            twice[name] = kernel.signatures
-    assert not twice
+    # both as read-only views (read_only), so that numba compiles each kernel once, not twice.
+    # In a fresh interpreter: unit tests here call kernels with their own arrays on purpose.
+    root = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(root), *filter(None, [os.environ.get("PYTHONPATH")])])}
+    done = subprocess.run([sys.executable, "-c", _ONE_TYPE_CHECK], cwd=root, env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout == "", f"kernels compiled for read-only and writable inputs:\n{done.stdout}"
     assert read_only(np.zeros(3)).flags.writeable is False
