@@ -31,6 +31,14 @@ from saliency.geometry._neighbourhoods import RADIUS_SLACK, Neighbourhoods, neig
 from saliency.geometry._row_blocks import over_row_blocks, read_only
 
 
+def _check_image_shape(radius: float, n_alpha: int, n_beta: int) -> None:
+    """Raise ``ValueError`` for a radius that is not positive or bin counts below 1."""
+    if not (np.isfinite(radius) and radius > 0):
+        raise ValueError(f"radius: expected a positive length, got {radius!r}")
+    if int(n_alpha) < 1 or int(n_beta) < 1:
+        raise ValueError(f"n_alpha, n_beta: expected >= 1 bins, got {n_alpha!r}, {n_beta!r}")
+
+
 def spin_images(
     points: np.ndarray,
     normals: np.ndarray,
@@ -65,10 +73,7 @@ def spin_images(
     ValueError
         A radius that is not positive, or bin counts below 1.
     """
-    if not (np.isfinite(radius) and radius > 0):
-        raise ValueError(f"radius: expected a positive length, got {radius!r}")
-    if int(n_alpha) < 1 or int(n_beta) < 1:
-        raise ValueError(f"n_alpha, n_beta: expected >= 1 bins, got {n_alpha!r}, {n_beta!r}")
+    _check_image_shape(radius, n_alpha, n_beta)
     return _spin_images(
         np.ascontiguousarray(points, dtype=np.float64),
         np.ascontiguousarray(normals, dtype=np.float64),
@@ -150,10 +155,7 @@ def ball_spin_images(
     ValueError
         A radius that is not positive, or bin counts below 1.
     """
-    if not (np.isfinite(radius) and radius > 0):
-        raise ValueError(f"radius: expected a positive length, got {radius!r}")
-    if int(n_alpha) < 1 or int(n_beta) < 1:
-        raise ValueError(f"n_alpha, n_beta: expected >= 1 bins, got {n_alpha!r}, {n_beta!r}")
+    _check_image_shape(radius, n_alpha, n_beta)
     points = np.ascontiguousarray(points, dtype=np.float64)
     centres = np.asarray(centres, dtype=np.int64)
     grid = neighbourhood_grid(points, np.full(len(centres), float(radius)))
