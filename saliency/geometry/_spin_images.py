@@ -83,6 +83,22 @@ def spin_images(
 
 
 @numba.njit(cache=True, nogil=True)
+def _bin_point(out, row, gap_sq, beta, radius, alpha_scale, beta_scale, n_alpha,
+               n_beta):  # pragma: no cover - compiled
+    """Add one support point (squared distance ``gap_sq``, height ``beta`` over the centre's
+    tangent plane) to image ``out[row]``, bilinearly over its four nearest bins."""
+    alpha = np.sqrt(max(gap_sq - beta * beta, 0.0))
+    a0, fa = _spread(alpha * alpha_scale, n_alpha)
+    b0, fb = _spread((beta + radius) * beta_scale, n_beta)
+    a1 = min(a0 + 1, n_alpha - 1)
+    b1 = min(b0 + 1, n_beta - 1)
+    out[row, b0 * n_alpha + a0] += (1.0 - fb) * (1.0 - fa)
+    out[row, b0 * n_alpha + a1] += (1.0 - fb) * fa
+    out[row, b1 * n_alpha + a0] += fb * (1.0 - fa)
+    out[row, b1 * n_alpha + a1] += fb * fa
+
+
+@numba.njit(cache=True, nogil=True)
 def _spread(coordinate, n_bins):  # pragma: no cover - compiled
     """Lower bin and the weight of the upper one, interpolating between bin centres."""
     position = min(max(coordinate - 0.5, 0.0), n_bins - 1.0)
@@ -108,15 +124,7 @@ def _spin_images(points, normals, indptr, indices, centres, radius, n_alpha, n_b
             if gap_sq > radius_sq:
                 continue
             beta = normals[c, 0] * dx + normals[c, 1] * dy + normals[c, 2] * dz
-            alpha = np.sqrt(max(gap_sq - beta * beta, 0.0))
-            a0, fa = _spread(alpha * alpha_scale, n_alpha)
-            b0, fb = _spread((beta + radius) * beta_scale, n_beta)
-            a1 = min(a0 + 1, n_alpha - 1)
-            b1 = min(b0 + 1, n_beta - 1)
-            out[row, b0 * n_alpha + a0] += (1.0 - fb) * (1.0 - fa)
-            out[row, b0 * n_alpha + a1] += (1.0 - fb) * fa
-            out[row, b1 * n_alpha + a0] += fb * (1.0 - fa)
-            out[row, b1 * n_alpha + a1] += fb * fa
+            _bin_point(out, row, gap_sq, beta, radius, alpha_scale, beta_scale, n_alpha, n_beta)
     return out
 
 
@@ -213,12 +221,5 @@ def _ball_spin_images(grid_points, order, keys, table, origin, dims, points, nor
                     if gap_sq > radius_sq:
                         continue
                     beta = nx * dx + ny * dy + nz * dz
-                    alpha = np.sqrt(max(gap_sq - beta * beta, 0.0))
-                    a0, fa = _spread(alpha * alpha_scale, n_alpha)
-                    b0, fb = _spread((beta + radius) * beta_scale, n_beta)
-                    a1 = min(a0 + 1, n_alpha - 1)
-                    b1 = min(b0 + 1, n_beta - 1)
-                    out[row, b0 * n_alpha + a0] += (1.0 - fb) * (1.0 - fa)
-                    out[row, b0 * n_alpha + a1] += (1.0 - fb) * fa
-                    out[row, b1 * n_alpha + a0] += fb * (1.0 - fa)
-                    out[row, b1 * n_alpha + a1] += fb * fa
+                    _bin_point(out, row, gap_sq, beta, radius, alpha_scale, beta_scale,
+                               n_alpha, n_beta)
