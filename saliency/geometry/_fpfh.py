@@ -36,8 +36,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from saliency.geometry._neighbour_search import (
-    _cell_bounds,
-    _first_point,
+    _runs_in_reach,
+    _squared_distance,
     build_grid,
     in_cell_order,
 )
@@ -512,22 +512,17 @@ def _ball_totals(grid_points, keys, table, origin, dims, cell, radii, start, sto
     squared = radii * radii
     reach = radii.max()
     totals = np.zeros(radii.shape[0], np.int64)
+    runs = np.empty((64, 2), np.int64)
     for p in range(start, stop):
         query = grid_points[p]
-        _cell_bounds(query, reach, origin, dims, cell, lo, hi)
-        for cx in range(lo[0], hi[0] + 1):
-            for cy in range(lo[1], hi[1] + 1):
-                base = (cx * dims[1] + cy) * dims[2]
-                first = _first_point(keys, table, base + lo[2])
-                last = _first_point(keys, table, base + hi[2] + 1)
-                for q in range(first, last):
-                    dx = grid_points[q, 0] - query[0]
-                    dy = grid_points[q, 1] - query[1]
-                    dz = grid_points[q, 2] - query[2]
-                    d2 = dx * dx + dy * dy + dz * dz
-                    for r in range(radii.shape[0]):
-                        if d2 <= squared[r]:
-                            totals[r] += 1
+        n_runs, runs = _runs_in_reach(query, reach, keys, table, origin, dims, cell, lo, hi,
+                                      runs)
+        for run in range(n_runs):
+            for q in range(runs[run, 0], runs[run, 1]):
+                d2 = _squared_distance(grid_points, q, query[0], query[1], query[2])
+                for r in range(radii.shape[0]):
+                    if d2 <= squared[r]:
+                        totals[r] += 1
     return totals
 
 

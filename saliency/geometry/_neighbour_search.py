@@ -135,6 +135,53 @@ def _cell_bounds(query, reach, origin, dims, cell, lo, hi):  # pragma: no cover 
         hi[a] = max(high, -1)
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _runs_in_reach(query, reach, keys, table, origin, dims, cell, lo, hi,
+                   runs):  # pragma: no cover - compiled
+    """The grid points in the cells that the cube of half-side ``reach`` around ``query``
+    overlaps, as ``(n_runs, runs)``: the points ``runs[j, 0]..runs[j, 1] - 1``, ``j < n_runs``.
+
+    One run per ``(x, y)`` column of cells that holds points in reach, ``x``
+    by ``x`` then ``y`` by ``y``, each in cell order: visited run by run,
+    they are the points, in the order, of a nest of loops over the cells.
+    The ball scans (here, FPFH's density totals, CS's cluster adjacency,
+    Wu's local contrast) visit their cells through this helper::
+
+        n_runs, runs = _runs_in_reach(query, reach, keys, table, origin, dims, cell, lo, hi, runs)
+        for run in range(n_runs):
+            for k in range(runs[run, 0], runs[run, 1]):
+                ...
+
+    ``runs`` is a (M, 2) int64 work array (any M >= 1), returned grown
+    (doubled) when a query needs more rows, so that it is reused from query
+    to query; ``lo``, ``hi`` get the bounds of :func:`_cell_bounds`.
+    """
+    _cell_bounds(query, reach, origin, dims, cell, lo, hi)
+    columns = max(hi[0] - lo[0] + 1, 0) * max(hi[1] - lo[1] + 1, 0)
+    if columns > runs.shape[0]:
+        runs = np.empty((max(columns, 2 * runs.shape[0]), 2), np.int64)
+    count = 0
+    for cx in range(lo[0], hi[0] + 1):
+        for cy in range(lo[1], hi[1] + 1):
+            base = (cx * dims[1] + cy) * dims[2]
+            first = _first_point(keys, table, base + lo[2])
+            last = _first_point(keys, table, base + hi[2] + 1)
+            runs[count, 0] = first
+            runs[count, 1] = last
+            # branch-free: an empty column's run is overwritten by the next
+            count += first < last
+    return count, runs
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _squared_distance(grid_points, k, x, y, z):  # pragma: no cover - compiled
+    """``|grid_points[k] - (x, y, z)|^2``, summed x, y, z (the order every scan uses)."""
+    dx = grid_points[k, 0] - x
+    dy = grid_points[k, 1] - y
+    dz = grid_points[k, 2] - z
+    return dx * dx + dy * dy + dz * dz
+
+
 @numba.njit(cache=True, nogil=True)
 def _ball_scan(grid_points, order, keys, table, origin, dims, cell, queries, radii,
                indptr, indices, fill):  # pragma: no cover - compiled
@@ -142,26 +189,22 @@ def _ball_scan(grid_points, order, keys, table, origin, dims, cell, queries, rad
     them at ``indices[indptr[q]:]`` (``fill`` True)."""
     lo = np.empty(3, np.int64)
     hi = np.empty(3, np.int64)
+    runs = np.empty((64, 2), np.int64)
     for q in range(queries.shape[0]):
         r2 = radii[q] * radii[q]
-        _cell_bounds(queries[q], radii[q], origin, dims, cell, lo, hi)
         position = indptr[q]
         count = 0
-        for cx in range(lo[0], hi[0] + 1):
-            for cy in range(lo[1], hi[1] + 1):
-                base = (cx * dims[1] + cy) * dims[2]
-                first = _first_point(keys, table, base + lo[2])
-                last = _first_point(keys, table, base + hi[2] + 1)
-                for k in range(first, last):
-                    dx = grid_points[k, 0] - queries[q, 0]
-                    dy = grid_points[k, 1] - queries[q, 1]
-                    dz = grid_points[k, 2] - queries[q, 2]
-                    if dx * dx + dy * dy + dz * dz <= r2:
-                        if fill:
-                            indices[position] = order[k]
-                            position += 1
-                        else:
-                            count += 1
+        n_runs, runs = _runs_in_reach(queries[q], radii[q], keys, table, origin, dims, cell, lo,
+                                      hi, runs)
+        for run in range(n_runs):
+            for k in range(runs[run, 0], runs[run, 1]):
+                if _squared_distance(grid_points, k, queries[q, 0], queries[q, 1],
+                                     queries[q, 2]) <= r2:
+                    if fill:
+                        indices[position] = order[k]
+                        position += 1
+                    else:
+                        count += 1
         if not fill:
             indptr[q + 1] = count
 
@@ -330,6 +373,7 @@ def _floored_ball_scan(grid_points, order, keys, table, origin, dims, cell, quer
     best = np.empty(k)
     lo = np.empty(3, np.int64)
     hi = np.empty(3, np.int64)
+    runs = np.empty((64, 2), np.int64)
     previous = cell if first_query == 0 else max(kth[first_query - 1], 1e-3 * cell)
     for q in range(first_query, queries.shape[0]):
         # queries in cell order have similar answers: start just above the last one
@@ -337,26 +381,20 @@ def _floored_ball_scan(grid_points, order, keys, table, origin, dims, cell, quer
         q0, q1, q2 = queries[q, 0], queries[q, 1], queries[q, 2]
         settled = False
         while True:
+            n_runs, runs = _runs_in_reach(queries[q], reach, keys, table, origin, dims, cell, lo,
+                                          hi, runs)
             whole_grid = True
-            _cell_bounds(queries[q], reach, origin, dims, cell, lo, hi)
             for a in range(3):
                 whole_grid = whole_grid and lo[a] == 0 and hi[a] == dims[a] - 1
             reach2 = np.inf if whole_grid else reach * reach
             n = 0
-            for cx in range(lo[0], hi[0] + 1):
-                for cy in range(lo[1], hi[1] + 1):
-                    base = (cx * dims[1] + cy) * dims[2]
-                    first = _first_point(keys, table, base + lo[2])
-                    last = _first_point(keys, table, base + hi[2] + 1)
-                    for m in range(first, last):
-                        dx = grid_points[m, 0] - q0
-                        dy = grid_points[m, 1] - q1
-                        dz = grid_points[m, 2] - q2
-                        dist = dx * dx + dy * dy + dz * dz
-                        # branch-free: kept (n advances) only within the reach
-                        gathered[n] = dist
-                        gathered_index[n] = m
-                        n += dist <= reach2
+            for run in range(n_runs):
+                for m in range(runs[run, 0], runs[run, 1]):
+                    dist = _squared_distance(grid_points, m, q0, q1, q2)
+                    # branch-free: kept (n advances) only within the reach
+                    gathered[n] = dist
+                    gathered_index[n] = m
+                    n += dist <= reach2
             if n >= k:
                 if not settled:
                     kth[q] = np.sqrt(_kth_smallest(gathered, n, k, best))

@@ -65,7 +65,10 @@ from saliency.geometry import (
     over_row_blocks,
     surface_area,
 )
-from saliency.geometry._neighbour_search import _cell_bounds, _first_point
+from saliency.geometry._neighbour_search import (
+    _runs_in_reach,
+    _squared_distance,
+)
 from saliency.params import Interval, Options, ParameterConstraints
 from saliency.peers._supervoxels import _group_means, supervoxel_clusters
 
@@ -452,26 +455,22 @@ def _met_clusters(grid_points, order, keys, table, origin, dims, cell, labels, r
     out = np.empty(max(16, 2 * (stop - start)), np.int64)
     count = 0
     r2 = radius * radius
+    runs = np.empty((64, 2), np.int64)
     for p in range(start, stop):
         i = order[p]
         query = grid_points[p]
-        _cell_bounds(query, radius, origin, dims, cell, lo, hi)
-        for cx in range(lo[0], hi[0] + 1):
-            for cy in range(lo[1], hi[1] + 1):
-                base = (cx * dims[1] + cy) * dims[2]
-                first = _first_point(keys, table, base + lo[2])
-                last = _first_point(keys, table, base + hi[2] + 1)
-                for q in range(first, last):
-                    if q == p:
-                        continue
-                    dx = grid_points[q, 0] - query[0]
-                    dy = grid_points[q, 1] - query[1]
-                    dz = grid_points[q, 2] - query[2]
-                    b = labels[order[q]]
-                    if dx * dx + dy * dy + dz * dz <= r2 and seen[b] != p:
-                        seen[b] = p
-                        if count == out.shape[0]:
-                            out = np.concatenate((out, np.empty(out.shape[0], np.int64)))
-                        out[count] = labels[i] * k + b
-                        count += 1
+        n_runs, runs = _runs_in_reach(query, radius, keys, table, origin, dims, cell, lo, hi,
+                                      runs)
+        for run in range(n_runs):
+            for q in range(runs[run, 0], runs[run, 1]):
+                if q == p:
+                    continue
+                d2 = _squared_distance(grid_points, q, query[0], query[1], query[2])
+                b = labels[order[q]]
+                if d2 <= r2 and seen[b] != p:
+                    seen[b] = p
+                    if count == out.shape[0]:
+                        out = np.concatenate((out, np.empty(out.shape[0], np.int64)))
+                    out[count] = labels[i] * k + b
+                    count += 1
     return out[:count]

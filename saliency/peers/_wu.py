@@ -51,7 +51,10 @@ from saliency.geometry import (
     smooth_on_graph,
     stacked_over_row_blocks,
 )
-from saliency.geometry._neighbour_search import _cell_bounds, _first_point
+from saliency.geometry._neighbour_search import (
+    _runs_in_reach,
+    _squared_distance,
+)
 from saliency.params import Interval, ListOf, ParameterConstraints
 
 KMEANS_ITERATIONS = 10
@@ -111,38 +114,33 @@ def _ball_contrast(grid_points, order, keys, table, origin, dims, points, cell, 
     widest = support.max()
     lo = np.empty(3, np.int64)
     hi = np.empty(3, np.int64)
+    runs = np.empty((64, 2), np.int64)
     for centre in range(start, stop):
         query = points[centre]
         r2 = reach[centre] * reach[centre]
-        _cell_bounds(query, reach[centre], origin, dims, cell, lo, hi)
         weighted[:] = 0.0
         total[:] = 0.0
-        for cx in range(lo[0], hi[0] + 1):
-            for cy in range(lo[1], hi[1] + 1):
-                base = (cx * dims[1] + cy) * dims[2]
-                first = _first_point(keys, table, base + lo[2])
-                last = _first_point(keys, table, base + hi[2] + 1)
-                for k in range(first, last):
-                    dx = grid_points[k, 0] - query[0]
-                    dy = grid_points[k, 1] - query[1]
-                    dz = grid_points[k, 2] - query[2]
-                    squared = dx * dx + dy * dy + dz * dz
-                    # outside the ball, or beyond every scale's support: adds nothing
-                    if squared > r2 or squared > widest:
-                        continue
-                    j = order[k]
-                    if j == centre:
-                        continue
-                    difference = 0.0
-                    for a in range(descriptors.shape[1]):
-                        delta = descriptors[j, a] - descriptors[centre, a]
-                        difference += delta * delta
-                    difference = np.sqrt(difference)
-                    for s in range(n_scales):
-                        if squared <= support[s]:
-                            w = np.exp(-squared / spread[s])
-                            weighted[s] += w * difference
-                            total[s] += w
+        n_runs, runs = _runs_in_reach(query, reach[centre], keys, table, origin, dims, cell, lo,
+                                      hi, runs)
+        for run in range(n_runs):
+            for k in range(runs[run, 0], runs[run, 1]):
+                squared = _squared_distance(grid_points, k, query[0], query[1], query[2])
+                # outside the ball, or beyond every scale's support: adds nothing
+                if squared > r2 or squared > widest:
+                    continue
+                j = order[k]
+                if j == centre:
+                    continue
+                difference = 0.0
+                for a in range(descriptors.shape[1]):
+                    delta = descriptors[j, a] - descriptors[centre, a]
+                    difference += delta * delta
+                difference = np.sqrt(difference)
+                for s in range(n_scales):
+                    if squared <= support[s]:
+                        w = np.exp(-squared / spread[s])
+                        weighted[s] += w * difference
+                        total[s] += w
         for s in range(n_scales):
             if total[s] > 0:
                 out[centre - start, s] = weighted[s] / total[s]
