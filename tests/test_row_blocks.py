@@ -17,6 +17,9 @@ import saliency.geometry._row_blocks as row_blocks_module
 from benchmarks.studies.scs_readings import FIRST_BUILD
 from datasets.synthetic import bumpy_sphere_cloud
 from saliency.geometry import (
+    ball_counts,
+    ball_members,
+    build_grid,
     over_row_blocks,
     read_only,
     row_blocks,
@@ -141,6 +144,24 @@ def test_scs_map_does_not_depend_on_the_thread_count(threads, params):
     for count in (2, 3):
         threads(count)
         assert np.array_equal(SparseCodingSaliency(**params).compute(points), alone)
+
+
+def test_ball_counts_and_members_do_not_depend_on_the_thread_count(threads):
+    points = bumpy_sphere_cloud(MIN_ROWS_PER_BLOCK * 3)
+    radii = np.random.default_rng(3).uniform(0.05, 0.2, len(points))
+    grid = build_grid(points, 0.1)
+    threads(1)
+    counts = ball_counts(grid, points, radii)
+    indptr, indices = ball_members(grid, points, radii)
+    assert np.array_equal(np.diff(indptr), counts)
+    assert counts.min() >= 1  # every point is in its own ball
+    for count in (2, 3):
+        threads(count)
+        assert np.array_equal(ball_counts(grid, points, radii), counts)
+        for sizes in (None, counts):
+            again = ball_members(grid, points, radii, sizes)
+            assert np.array_equal(again[0], indptr)
+            assert np.array_equal(again[1], indices)
 
 
 _ONE_TYPE_CHECK = """

@@ -10,9 +10,9 @@ slice bounds come from a dense table over all cells when the grid is small
 (at most 16 cells per point, or 2^23 cells), otherwise from a binary search in the sorted
 keys, so the memory stays O(N) however small the cells are. Ball members are
 written straight into a CSR ``indices`` array (two passes: count, then fill;
-one when the sizes are known). :func:`floored_balls` finds the k-th
-neighbour and the ball of radius ``max(r, d_k)`` together, in one scan
-whose gathered distances serve both.
+one when the sizes are known), blocks of queries in threads.
+:func:`floored_balls` finds the k-th neighbour and the ball of radius
+``max(r, d_k)`` together, in one scan whose gathered distances serve both.
 """
 
 from __future__ import annotations
@@ -230,8 +230,7 @@ def ball_counts(grid: PointGrid, queries: np.ndarray, radii: np.ndarray) -> np.n
     """
     queries, radii = _prepare(queries, radii)
     counts = np.zeros(len(queries) + 1, dtype=np.int64)
-    _ball_scan(grid.points, grid.order, grid.keys, grid.table, grid.origin, grid.dims,
-               grid.cell, queries, radii, counts, np.empty(0, np.int64), False)
+    _ball_scan_in_blocks(grid, queries, radii, counts, np.empty(0, np.int64), False)
     return counts[1:]
 
 
@@ -258,15 +257,31 @@ def ball_members(
     queries, radii = _prepare(queries, radii)
     indptr = np.zeros(len(queries) + 1, dtype=np.int64)
     if sizes is None:
-        _ball_scan(grid.points, grid.order, grid.keys, grid.table, grid.origin, grid.dims,
-                   grid.cell, queries, radii, indptr, np.empty(0, np.int64), False)
+        _ball_scan_in_blocks(grid, queries, radii, indptr, np.empty(0, np.int64), False)
     else:
         indptr[1:] = sizes
     np.cumsum(indptr, out=indptr)
     indices = np.empty(int(indptr[-1]), dtype=np.int64)
-    _ball_scan(grid.points, grid.order, grid.keys, grid.table, grid.origin, grid.dims,
-               grid.cell, queries, radii, indptr, indices, True)
+    _ball_scan_in_blocks(grid, queries, radii, indptr, indices, True)
     return indptr, indices
+
+
+def _ball_scan_in_blocks(grid: PointGrid, queries: np.ndarray, radii: np.ndarray,
+                         indptr: np.ndarray, indices: np.ndarray, fill: bool) -> None:
+    """:func:`_ball_scan` over blocks of queries in threads (:func:`over_row_blocks`).
+
+    Counts into ``indptr[1:]`` (``fill`` False), or writes the members at
+    the offsets ``indptr`` (``fill`` True). A block of queries ``start..stop-1``
+    counts into ``indptr[start + 1:stop + 1]`` or fills
+    ``indices[indptr[start]:indptr[stop]]``: no two blocks write the same
+    entry, and every ball is scanned as in one call over all queries, so the
+    result does not depend on the number of threads.
+    """
+    arrays = tuple(read_only(a) for a in (grid.points, grid.order, grid.keys, grid.table,
+                                          grid.origin, grid.dims))
+    over_row_blocks(len(queries), lambda start, stop: _ball_scan(
+        *arrays, grid.cell, queries[start:stop], radii[start:stop], indptr[start:stop + 1],
+        indices, fill))
 
 
 @numba.njit(cache=True, nogil=True)
