@@ -169,11 +169,15 @@ import sys
 import numba
 from saliency import make_method
 from saliency.geometry import ShapeGeometry
-from tests.shapes import spiky_sphere
+from tests.shapes import spiky_mesh, spiky_sphere
 points = spiky_sphere(800)[0]
 for name in ("cs", "ps", "ls", "leifman", "wu"):
     make_method(name).compute(points)
     make_method(name).compute(points, geometry=ShapeGeometry(points))
+vertices, faces = spiky_mesh(3)[:2]
+for name in ("lee", "tao"):
+    make_method(name).compute(vertices, faces)
+    make_method(name).compute(vertices, faces, geometry=ShapeGeometry(vertices, faces))
 for module in list(sys.modules.values()):
     if not getattr(module, "__name__", "").startswith("saliency"):
         continue
@@ -186,12 +190,14 @@ for module in list(sys.modules.values()):
 """
 
 
-def test_kernels_take_one_type_for_cached_and_fresh_inputs():
+def test_kernels_take_one_type_for_cached_and_fresh_inputs(tmp_path):
     # ShapeGeometry's cached arrays are read-only, a caller's own are writable: the kernels get
     # both as read-only views (read_only), so that numba compiles each kernel once, not twice.
-    # In a fresh interpreter: unit tests here call kernels with their own arrays on purpose.
+    # In a fresh interpreter (unit tests here call kernels with their own arrays on purpose)
+    # and an empty kernel cache: a kernel loaded from the cache does not list the types its
+    # inlined helpers were compiled for, so a warm cache would hide a second compile.
     root = Path(__file__).resolve().parents[1]
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "PYTHONPATH": os.pathsep.join(
         [str(root), *filter(None, [os.environ.get("PYTHONPATH")])])}
     done = subprocess.run([sys.executable, "-c", _ONE_TYPE_CHECK], cwd=root, env=env,
                           capture_output=True, text=True, timeout=600)

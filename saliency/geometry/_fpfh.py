@@ -42,7 +42,7 @@ from saliency.geometry._neighbour_search import (
     in_cell_order,
 )
 from saliency.geometry._neighbourhoods import Neighbourhoods
-from saliency.geometry._row_blocks import kernel_threads, over_row_blocks
+from saliency.geometry._row_blocks import kernel_threads, over_row_blocks, read_only
 
 N_BINS = 11
 """Bins per angle feature (PCL's ``FPFHSignature33``)."""
@@ -497,9 +497,10 @@ def ordered_pairs_within(points: np.ndarray, radii: list[float]) -> list[int]:
     """
     grid = in_cell_order(build_grid(points, max(radii)))
     radii = np.asarray(radii, dtype=np.float64)
+    arrays = tuple(read_only(a) for a in (grid.points, grid.keys, grid.table, grid.origin,
+                                          grid.dims))
     parts = over_row_blocks(len(points), lambda start, stop: _ball_totals(
-        grid.points, grid.keys, grid.table, grid.origin, grid.dims, grid.cell, radii, start,
-        stop))
+        *arrays, grid.cell, read_only(radii), start, stop))
     return [int(total) for total in np.sum(parts, axis=0)]
 
 

@@ -19,7 +19,7 @@ from scipy import sparse
 from saliency.geometry._areas import vertex_areas
 from saliency.geometry._neighbour_search import _cell_bounds, _first_point
 from saliency.geometry._neighbourhoods import _search_grid
-from saliency.geometry._row_blocks import over_row_blocks
+from saliency.geometry._row_blocks import over_row_blocks, read_only
 
 #: the Gaussian sums are made in at most this many chunks of at least
 #: ``MIN_ROWS_PER_CHUNK`` points (each chunk's sums span its rows and the later rows
@@ -281,10 +281,13 @@ def gaussian_weighted_averages(
     chunks = np.linspace(0, n, min(MAX_CHUNKS, max(1, n // MIN_ROWS_PER_CHUNK)) + 1)
     chunks = chunks.round().astype(np.int64)
 
+    # read-only views: the grid helpers are then compiled once for every caller (read_only)
+    arrays = tuple(read_only(a) for a in (grid.points, grid_values, grid.keys, grid.table,
+                                          grid.origin, grid.dims))
+    scales = tuple(read_only(a) for a in (supports2, inverse_two_var))
+
     def block(start: int, stop: int) -> list[tuple[int, np.ndarray, np.ndarray]]:
-        return [(int(first), *_gaussian_pair_sums(
-                    grid.points, grid_values, grid.keys, grid.table, grid.origin, grid.dims,
-                    grid.cell, first, last, supports2, inverse_two_var))
+        return [(int(first), *_gaussian_pair_sums(*arrays, grid.cell, first, last, *scales))
                 for first, last in itertools.pairwise(chunks) if start <= first < stop]
 
     weight_sums = np.zeros((n, len(sigmas)))

@@ -523,7 +523,8 @@ def floored_balls(
         own, dtype=np.int64)
     closest = np.full((len(queries), nearest), -1, dtype=np.int64)
 
-    grid_arrays = tuple(read_only(a) for a in (grid.points, grid.order, grid.keys, grid.table))
+    grid_arrays = tuple(read_only(a) for a in (grid.points, grid.order, grid.keys, grid.table,
+                                               grid.origin, grid.dims))
     queries = read_only(queries)
 
     def scan(start: int, stop: int) -> np.ndarray:
@@ -532,10 +533,9 @@ def floored_balls(
         next_query, used = 0, 0
         while True:
             next_query, used = _floored_ball_scan(
-                *grid_arrays, grid.origin, grid.dims,
-                grid.cell, queries[start:stop], k, float(radius), float(slack), next_query,
-                own[start:stop], kth[start:stop], sizes[start:stop], closest[start:stop],
-                indices, used)
+                *grid_arrays, grid.cell, queries[start:stop], k, float(radius), float(slack),
+                next_query, own[start:stop], kth[start:stop], sizes[start:stop],
+                closest[start:stop], indices, used)
             if next_query == stop - start:
                 return indices[:used]
             indices = np.concatenate([indices, np.empty(len(indices) + 1, dtype=np.int64)])

@@ -63,6 +63,7 @@ from saliency.geometry import (
     chi_square_rows,
     estimated_surface_area,
     over_row_blocks,
+    read_only,
     surface_area,
 )
 from saliency.geometry._neighbour_search import (
@@ -437,9 +438,10 @@ def cluster_adjacency(x: np.ndarray, labels: np.ndarray, radius: float) -> spars
     k = int(labels.max()) + 1
     grid = build_grid(x, radius)
     labels = np.ascontiguousarray(labels, dtype=np.int64)
+    arrays = tuple(read_only(a) for a in (grid.points, grid.order, grid.keys, grid.table,
+                                          grid.origin, grid.dims))
     parts = over_row_blocks(len(x), lambda start, stop: _met_clusters(
-        grid.points, grid.order, grid.keys, grid.table, grid.origin, grid.dims, grid.cell,
-        labels, float(radius), k, start, stop))
+        *arrays, grid.cell, read_only(labels), float(radius), k, start, stop))
     pairs = np.unique(np.concatenate(parts))
     return sparse.csr_matrix((np.ones(len(pairs)), (pairs // k, pairs % k)), shape=(k, k))
 
