@@ -85,3 +85,18 @@ def test_nan_descriptors_take_the_direct_path():
 def test_unknown_metric_is_refused():
     with pytest.raises(ValueError, match="metric"):
         distinctness(np.zeros((4, 3)), np.zeros((4, 2)), np.arange(4), 1, 1.0, "cosine")
+
+
+def test_rows_with_enough_equal_references_are_found_by_counting():
+    from saliency.peers._distinctness import _duplicated_rows
+
+    rng = np.random.default_rng(5)
+    descriptors = sparse_histograms(rng, 200)  # rows 100..124 equal row 0
+    descriptors[110, 3] = np.nan  # a repeated row that is not finite: never a shortcut
+    reference = np.sort(rng.choice(200, size=80, replace=False))
+    equal = (descriptors[:, None, :] == descriptors[None, reference, :]).all(axis=2)
+    equal[reference, np.arange(len(reference))] = False  # a point is not its own reference
+    for n_similar in (1, 3, 8, 50):
+        want = (equal.sum(axis=1) >= n_similar) & np.isfinite(descriptors).all(axis=1)
+        np.testing.assert_array_equal(_duplicated_rows(descriptors, reference, n_similar), want)
+    assert _duplicated_rows(descriptors, reference, 3).any()

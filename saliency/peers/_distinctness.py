@@ -7,7 +7,11 @@ Euclidean distance of two descriptors (Leifman et al., :mod:`._leifman`).
 
 One numba kernel over blocks of query rows in threads (``nogil``); each row
 is computed on its own, so the result is the same for any number of threads.
-Per row it costs three passes over the ``M`` references, each vectorised:
+A row whose descriptor (the same bits) is that of ``L`` references other
+than its own point has ``L`` dissimilarities of exactly 0: its mean is 0 and
+it costs nothing (found by hashing the rows, then comparing them; 54 % of
+LS's low-scale rows on SHREC mesh 336, whose flat regions have equal FPFH).
+Any other row costs three passes over the ``M`` references, each vectorised:
 
 * ``δ``. Chi-square terms of a query bin that is zero,
   ``(0 - b)² / (0 + b)``, depend on the reference only: they are computed
@@ -90,10 +94,76 @@ def distinctness(
     points, descriptors, ref_points, ref_descriptors, zero_terms, zero_used, reference = (
         read_only(a) for a in (points, descriptors, ref_points, ref_descriptors, zero_terms,
                                zero_used, reference))
+    # alpha >= 0: a discount >= 1, so an equal descriptor gives a dissimilarity of exactly 0
+    duplicated = (_duplicated_rows(descriptors, reference, int(n_similar)) if alpha >= 0
+                  else np.zeros(len(points), dtype=bool))
     over_row_blocks(len(points), lambda start, stop: _mean_smallest_dissimilarities(
         points, descriptors, start, stop, ref_points, ref_descriptors, zero_terms, zero_used,
-        reference, float(alpha), int(n_similar), metric == "euclidean", means))
+        reference, float(alpha), int(n_similar), metric == "euclidean", duplicated, means))
     return 1.0 - np.exp(-means)
+
+
+def _duplicated_rows(descriptors: np.ndarray, reference: np.ndarray, n_similar: int
+                     ) -> np.ndarray:
+    """(N,) bool: rows whose descriptor (finite, the same bits) is that of at least
+    ``n_similar`` references other than the row's own point.
+
+    Their ``n_similar`` smallest dissimilarities are exact zeros (every term
+    of ``δ`` is), so their mean is 0 without computing the row. **[choice]**
+    Flat regions make many: 54 % of the rows at LS's low scale on SHREC mesh 336.
+    """
+    keys = _row_keys(descriptors)
+    order = np.argsort(keys[reference], kind="stable")
+    sorted_keys = keys[reference][order]
+    first = np.searchsorted(sorted_keys, keys, side="left")
+    last = np.searchsorted(sorted_keys, keys, side="right")
+    # only keys shared by n_similar references can qualify
+    candidates = np.flatnonzero(last - first >= n_similar)
+    out = np.zeros(len(descriptors), dtype=bool)
+    _count_duplicates(descriptors, reference, read_only(reference[order]), candidates, first,
+                      last, n_similar, out)
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _row_keys(descriptors):  # pragma: no cover - compiled
+    """A 64-bit hash of the bits of every row (-1 for a row with a value that is not finite)."""
+    keys = np.empty(descriptors.shape[0], np.int64)
+    bits = descriptors.view(np.uint64) if descriptors.shape[0] > 0 else np.zeros(
+        (0, descriptors.shape[1]), np.uint64)
+    for i in range(descriptors.shape[0]):
+        key = np.uint64(1469598103934665603)
+        finite = True
+        for k in range(descriptors.shape[1]):
+            finite = finite and np.isfinite(descriptors[i, k])
+            key = (key ^ bits[i, k]) * np.uint64(1099511628211)
+            key ^= key >> np.uint64(29)
+        keys[i] = np.int64(key >> np.uint64(1)) if finite else -1
+    return keys
+
+
+@numba.njit(cache=True, nogil=True)
+def _count_duplicates(descriptors, reference, sorted_reference, candidates, first, last,
+                      n_similar, out):  # pragma: no cover - compiled
+    """``out[i] = True`` for the candidate rows with ``n_similar`` references other than
+    ``i`` of the same bits, among the references ``sorted_reference[first[i]:last[i]]``."""
+    bits = descriptors.view(np.uint64)
+    for c in range(candidates.shape[0]):
+        i = candidates[c]
+        found = 0
+        for r in range(first[i], last[i]):
+            j = sorted_reference[r]
+            if j == i:
+                continue
+            same = True
+            for k in range(descriptors.shape[1]):
+                if bits[i, k] != bits[j, k]:
+                    same = False
+                    break
+            found += same
+            if found >= n_similar:
+                out[i] = np.isfinite(descriptors[i]).all()
+                break
 
 
 def _zero_bin_terms(ref_descriptors: np.ndarray) -> np.ndarray:
@@ -107,14 +177,16 @@ def _zero_bin_terms(ref_descriptors: np.ndarray) -> np.ndarray:
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _mean_smallest_dissimilarities(
     points, descriptors, start, stop, ref_points, ref_descriptors, zero_terms, zero_used,
-    reference, alpha, n_similar, euclidean, out,
+    reference, alpha, n_similar, euclidean, duplicated, out,
 ):  # pragma: no cover - compiled
     """Mean of the ``n_similar`` smallest ``δ(h_i, h_j) / (1 + alpha |p_i - p_j|)`` over
     references ``j != i``, for queries ``start..stop-1``, into ``out[start:stop]``.
 
     ``ref_points`` (3, M) and ``ref_descriptors`` (D, M) hold the references
     by column; ``zero_terms`` (D, M) are the chi-square terms of a zero query
-    bin, ``zero_used`` (D,) whether a bin has any nonzero one.
+    bin, ``zero_used`` (D,) whether a bin has any nonzero one; ``duplicated``
+    (N,) the rows with ``n_similar`` references of the same descriptor
+    (:func:`_duplicated_rows`), whose mean is 0.
     """
     m = reference.shape[0]
     delta = np.empty(m)
@@ -123,6 +195,9 @@ def _mean_smallest_dissimilarities(
     ordered = np.empty(m)
     guess = _ONE_BITS
     for i in range(start, stop):
+        if duplicated[i]:  # n_similar exact zeros
+            out[i] = 0.0
+            continue
         if euclidean:
             _euclidean_row(descriptors[i], ref_descriptors, delta)
         else:
