@@ -111,6 +111,20 @@ def test_point_set_fpfh_shares_normals_and_neighbourhoods_between_variants(cloud
     assert not np.array_equal(plain.descriptors, absolute.descriptors)
 
 
+@pytest.mark.parametrize("lattice", [False, True])
+def test_nested_knn_lists_equal_their_own_queries(cloud, lattice):
+    # a lattice is full of exactly tied distances: its tied points are queried on their own
+    points = (np.array(list(itertools.product(range(9), repeat=3)), dtype=float) if lattice
+              else cloud)
+    shape = ShapeGeometry(points)
+    shape._nested_knn([5, 6, 8, 8])
+    for k in (5, 6, 8):
+        want = knn_neighbourhoods(points, k)
+        got = shape.knn(k)
+        for field in ("indptr", "indices", "radii", "centres"):
+            np.testing.assert_array_equal(getattr(got, field), getattr(want, field))
+
+
 def test_areas_of_a_square_and_of_a_sampled_sphere():
     square = ShapeGeometry(SQUARE * 2.0, SQUARE_FACES)
     np.testing.assert_allclose(square.triangle_areas(), [2.0, 2.0])

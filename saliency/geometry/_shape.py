@@ -283,6 +283,44 @@ class ShapeGeometry:
         k = int(k)
         return self.knn(k) if self._keeps_knn(k) else _read_only(self._transient_knn(k))
 
+    def _nested_knn(self, ks: list[int]) -> None:
+        """Keep :meth:`knn` for every ``k`` of ``ks`` (those small enough to keep), from one
+        query of the largest.
+
+        The ``k + 1`` nearest of a point are the first ``k + 1`` of its
+        larger list when its first ``k + 2`` distances there are strictly
+        increasing (no tie can reorder or swap them): the same indices and
+        radii as a query for ``k`` (each pair's distance is computed the same
+        way). The points with a tie there are queried for ``k`` on their own.
+        """
+        ks = sorted({int(k) for k in ks if 1 <= k < self.n_points
+                     and ("knn", int(k)) not in self._cache and self._keeps_knn(int(k))})
+        if len(ks) < 2:
+            return
+        largest = ks[-1]
+        indices = np.empty((self.n_points, largest + 1), dtype=np.int64)
+        distances = np.empty((self.n_points, largest + 1))
+        step = max(1, KNN_QUERY_ENTRIES // (largest + 1))
+        for start in range(0, self.n_points, step):
+            stop = min(start + step, self.n_points)
+            distances[start:stop], indices[start:stop] = self.tree().query(
+                self.points[start:stop], k=largest + 1, workers=kernel_threads())
+        increasing = np.diff(distances, axis=1) > 0
+        for k in ks:
+            if k == largest:
+                kept, radii = indices, distances[:, -1].copy()
+            else:
+                kept, radii = indices[:, :k + 1].copy(), distances[:, k].copy()
+                tied = np.flatnonzero(~increasing[:, :k + 1].all(axis=1))
+                if len(tied):
+                    tied_distances, kept[tied] = self.tree().query(
+                        self.points[tied], k=k + 1, workers=kernel_threads())
+                    radii[tied] = tied_distances[:, -1]
+            self._once(("knn", k), lambda kept=kept, radii=radii, k=k: Neighbourhoods(
+                indptr=np.arange(0, self.n_points * (k + 1) + 1, k + 1, dtype=np.int64),
+                indices=kept.ravel(), radii=radii, centres=np.arange(self.n_points,
+                                                                     dtype=np.int64)))
+
     def _knn_chunks(self, k: int, dtype: type = np.int64) -> Iterator[Neighbourhoods]:
         """:meth:`knn` in consecutive chunks of centres (each chunk's lists, the same as
         :meth:`knn`'s: each query is answered on its own)."""
@@ -375,6 +413,8 @@ class ShapeGeometry:
         def compute() -> PointSetDescriptors:
             n, grown = self.density(radius)
             k_fpfh = min(int(1.2 * n), self.n_points)
+            # the three k-nearest lists (PCA, orientation, FPFH) from one query where they nest
+            self._nested_knn([n - 1, min(n, 30, self.n_points - 1), k_fpfh - 1])
             normals = self.normals(n - 1, orientation_k=min(n, 30))
             descriptors = fpfh(self.points, normals, self._knn_kept_if_small(k_fpfh - 1),
                                absolute=absolute)
