@@ -19,6 +19,7 @@ from saliency.geometry import (
     feature_bins,
     fpfh,
     knn_neighbourhoods,
+    normalise_subhistograms,
     pair_features,
     radius_neighbourhoods,
     spfh,
@@ -238,3 +239,18 @@ def test_density_neighbours_is_the_step_by_step_loop(radius):
     tree = cKDTree(points)
     assert density_neighbours(tree, points, radius) == _density_step_by_step(tree, points, radius)
 
+
+
+def test_subhistogram_normalisation_is_numpys_bit_for_bit():
+    rng = np.random.default_rng(4)
+    histogram = rng.random((500, 33)) * (rng.random((500, 33)) < 0.4)
+    histogram *= 10.0 ** rng.integers(-6, 6, size=(500, 33))  # wide range: order matters
+    histogram[:5, :11] = 0.0  # empty sub-histograms stay zero
+    parts = histogram.reshape(500, 3, 11)
+    sums = parts.sum(axis=2, keepdims=True)
+    want = np.divide(100.0 * parts, sums, out=np.zeros_like(parts), where=sums > 0)
+    got = normalise_subhistograms(histogram)
+    np.testing.assert_array_equal(got, want.reshape(500, 33))
+    assert not got[:5, :11].any() and got is not histogram
+    with pytest.raises(ValueError, match="histogram"):
+        normalise_subhistograms(np.ones((3, 32)))

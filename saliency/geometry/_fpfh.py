@@ -52,9 +52,6 @@ N_FEATURES = 3 * N_BINS
 
 Weighting = Literal["pcl", "rusu2009"]
 
-NORMALISED_ROWS = 1 << 16
-"""Descriptors normalised together (their temporaries: ~3 arrays of 17 MB)."""
-
 TIE_TOLERANCE = 1e-12
 """Cosines closer than this count as equal when choosing the source point of a pair."""
 
@@ -270,23 +267,16 @@ def fpfh(
     points = _contiguous(points)
     out = np.empty((len(points), N_FEATURES))
 
-    def rows(start: int, stop: int) -> None:
-        _weighted_rows(points, simple, hoods.indptr, hoods.indices, weighting == "pcl", start,
-                       out[start:stop])
-        # in chunks: the normalisation's temporaries stay small however many the rows
-        for first in range(start, stop, NORMALISED_ROWS):
-            last = min(first + NORMALISED_ROWS, stop)
-            out[first:last] = normalise_subhistograms(out[first:last])
-
-    over_row_blocks(len(points), rows)
+    over_row_blocks(len(points), lambda start, stop: _weighted_rows(
+        points, simple, hoods.indptr, hoods.indices, weighting == "pcl", start, out[start:stop]))
     return out
 
 
 @numba.njit(cache=True, nogil=True)
 def _weighted_rows(points, simple, indptr, indices, squared, start, out
                    ):  # pragma: no cover - compiled
-    """FPFH weighting of the neighbourhoods ``start..start + len(out) - 1`` before the
-    sub-histogram normalisation: ``squared`` PCL's ``1 / d^2``, else Rusu 2009's."""
+    """FPFH of the neighbourhoods ``start..start + len(out) - 1``: the weighting
+    (``squared`` PCL's ``1 / d^2``, else Rusu 2009's), then the sub-histogram normalisation."""
     largest = 0
     for row in range(out.shape[0]):
         largest = max(largest, indptr[start + row + 1] - indptr[start + row])
@@ -316,6 +306,7 @@ def _weighted_rows(points, simple, indptr, indices, squared, start, out
         if not squared:
             for b in range(N_FEATURES):
                 out[row, b] = out[row, b] + simple[i, b]
+        _normalise_row(out[row])
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -327,11 +318,38 @@ def _distance(points, i, j):  # pragma: no cover - compiled
 
 
 def normalise_subhistograms(histogram: np.ndarray) -> np.ndarray:
-    """Rescale each 11-bin sub-histogram of (N, 33) rows to sum to 100 (zeros stay zeros)."""
-    parts = histogram.reshape(len(histogram), 3, N_BINS)
-    sums = parts.sum(axis=2, keepdims=True)
-    scaled = np.divide(100.0 * parts, sums, out=np.zeros_like(parts), where=sums > 0)
-    return scaled.reshape(len(histogram), N_FEATURES)
+    """Rescale each 11-bin sub-histogram of (N, 33) rows to sum to 100 (zeros stay zeros).
+
+    Each sum is taken as numpy's ``sum`` over the 11 bins takes it (see
+    :func:`_normalise_row`), so the result is numpy's
+    ``100 * part / part.sum()`` bit for bit.
+    """
+    out = np.array(histogram, dtype=np.float64, order="C")
+    if out.ndim != 2 or out.shape[1] != N_FEATURES:
+        raise ValueError(f"histogram: expected an (N, {N_FEATURES}) array, got {out.shape}")
+    _normalise_rows(out)
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _normalise_rows(histograms):  # pragma: no cover - compiled
+    for i in range(histograms.shape[0]):
+        _normalise_row(histograms[i])
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _normalise_row(row):  # pragma: no cover - compiled
+    """Each 11-bin part of one FPFH row times 100 over its sum, in place (0 if the sum is not > 0).
+
+    The sum is numpy's pairwise summation of 11 values: eight partial sums
+    combined as a tree, then the last three added one by one.
+    """
+    for a in range(3):
+        v = row[a * N_BINS:(a + 1) * N_BINS]
+        total = (((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7])))
+        total = ((total + v[8]) + v[9]) + v[10]
+        for b in range(N_BINS):
+            v[b] = (100.0 * v[b]) / total if total > 0 else 0.0
 
 
 def chi_square(a: np.ndarray, b: np.ndarray) -> np.ndarray:
