@@ -40,11 +40,19 @@ TARGET = 2.0
 """Largest time of a peer over SCS's."""
 
 OVER_TARGET: dict[str, str] = {
-    "ls": "not reached: its distinctness kernel (5e8 chi-square terms on mesh 336) is now "
-          "0.21 s of one core (13 ns per point-reference pair; zero FPFH bins cost an "
-          "addition, the smallest by a counting threshold, not a partition: 4x faster, map "
-          "bit-identical), but its two FPFH scales (normals, knn, pair features, SPFH: "
-          "0.88 s of LS's 1.40 s on mesh 336 in one busy run, SCS 0.41 s) alone are ~2x SCS",
+    "ls": "not reached on mesh 394 (2.5x fresh and shared in one run at load 6-8; mesh 336: "
+          "2.8x fresh, 1.7x shared, from 2.8x and 1.8x): the distinctness kernel is 0.26-0.28 s "
+          "CPU of LS's 0.46 there (SCS 0.12 s in all). Its 9,009 rows x 1,024 references x 32 "
+          "used FPFH bins (9.7 nonzero a row) are each one vector add or chi-square term, "
+          "summed in bin order for the map's bits, at ~0.4 ns an element on this machine; no "
+          "row of 394 has L references with its own descriptor (on 336 54 % do and now cost "
+          "nothing: 0.29 -> 0.19 s CPU). A division-free lower bound, (h - b)^2 / (2 max(h, "
+          "b)), rules out 70 % of the references but costs as much as the exact terms "
+          "(tried: the kernel is bound by element operations, not by the divisions), so the "
+          "rest can only go by fewer references or bins, which changes the map. The FPFH "
+          "scales on 336 (density 0.04 s, one k-nearest query for the PCA, orientation and "
+          "FPFH 0.035, PCA 0.01, orientation 0.015, SPFH 0.011, weighting 0.025 s CPU) are "
+          "now ~SCS's time alone",
     "cs": "not reached: 1.7-2.9x SCS over three runs at load 5-10 on 2 cores (last run: "
           "336 fresh 2.9x, shared 2.4x; 394 fresh 1.7x, shared 2.2x), from 3.3x; CPU time on "
           "mesh 336 0.49-0.62 s against SCS's 0.23-0.26 s. FPFH, k-means pass, adjacency, "
