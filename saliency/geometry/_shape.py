@@ -299,27 +299,28 @@ class ShapeGeometry:
             return
         largest = ks[-1]
         indices = np.empty((self.n_points, largest + 1), dtype=np.int64)
-        distances = np.empty((self.n_points, largest + 1))
+        radii = {k: np.empty(self.n_points) for k in ks}
+        tied = {k: np.empty(self.n_points, dtype=bool) for k in ks}
         step = max(1, KNN_QUERY_ENTRIES // (largest + 1))
-        for start in range(0, self.n_points, step):
+        for start in range(0, self.n_points, step):  # distances by chunks, as knn_neighbourhoods
             stop = min(start + step, self.n_points)
-            distances[start:stop], indices[start:stop] = self.tree().query(
+            distances, indices[start:stop] = self.tree().query(
                 self.points[start:stop], k=largest + 1, workers=kernel_threads())
-        increasing = np.diff(distances, axis=1) > 0
+            increasing = np.diff(distances, axis=1) > 0
+            for k in ks:
+                radii[k][start:stop] = distances[:, k]
+                tied[k][start:stop] = ~increasing[:, :k + 1].all(axis=1) if k < largest else False
         for k in ks:
-            if k == largest:
-                kept, radii = indices, distances[:, -1].copy()
-            else:
-                kept, radii = indices[:, :k + 1].copy(), distances[:, k].copy()
-                tied = np.flatnonzero(~increasing[:, :k + 1].all(axis=1))
-                if len(tied):
-                    tied_distances, kept[tied] = self.tree().query(
-                        self.points[tied], k=k + 1, workers=kernel_threads())
-                    radii[tied] = tied_distances[:, -1]
-            self._once(("knn", k), lambda kept=kept, radii=radii, k=k: Neighbourhoods(
+            kept = indices if k == largest else indices[:, :k + 1].copy()
+            again = np.flatnonzero(tied[k])
+            if len(again):
+                tied_distances, kept[again] = self.tree().query(
+                    self.points[again], k=k + 1, workers=kernel_threads())
+                radii[k][again] = tied_distances[:, -1]
+            self._once(("knn", k), lambda kept=kept, k=k: Neighbourhoods(
                 indptr=np.arange(0, self.n_points * (k + 1) + 1, k + 1, dtype=np.int64),
-                indices=kept.ravel(), radii=radii, centres=np.arange(self.n_points,
-                                                                     dtype=np.int64)))
+                indices=kept.ravel(), radii=radii[k], centres=np.arange(self.n_points,
+                                                                        dtype=np.int64)))
 
     def _knn_chunks(self, k: int, dtype: type = np.int64) -> Iterator[Neighbourhoods]:
         """:meth:`knn` in consecutive chunks of centres (each chunk's lists, the same as
