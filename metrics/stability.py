@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.spatial import cKDTree
-from scipy.stats import rankdata
 
 from metrics.lcc import lcc
 from metrics.validation import as_indices, as_map, check_same_length
@@ -58,6 +57,8 @@ def map_stability(clean_map: np.ndarray, perturbed_map: np.ndarray) -> dict[str,
     check_same_length(clean, perturbed, ("clean_map", "perturbed_map"))
     if np.ptp(clean) == 0 and np.ptp(perturbed) == 0:
         return dict.fromkeys(STABILITY_KEYS, 1.0)
+    from scipy.stats import rankdata  # scipy.stats costs a second to import: only here
+
     return {
         "stability_pearson": lcc(perturbed, clean),
         "stability_spearman": lcc(rankdata(perturbed), rankdata(clean)),

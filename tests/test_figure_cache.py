@@ -75,3 +75,63 @@ def test_reused_files_keeps_the_order_and_redraws_for_another_key(tmp_path):
     assert reused_files("k1", tmp_path, draw) == first  # same order, not drawn
     reused_files("k2", tmp_path, draw)
     assert calls == ["draw", "draw"]
+
+
+def _tiny_run(path: Path, value: float = 0.5):
+    from benchmarks.runs.runner import LoadedRun
+
+    results = pd.DataFrame({"model_id": ["m1", "m2"], "method": ["scs", "scs"],
+                            "metric": ["auc", "auc"], "value": [value, 0.25],
+                            "status": ["ok", "ok"]})
+    manifest = {"methods": [{"label": "scs"}], "model_ids": ["m1", "m2"],
+                "dataset": {"checksum": "c"}, "started": "t0", "finished": "t1"}
+    (path / "maps").mkdir(parents=True, exist_ok=True)
+    return LoadedRun(path, manifest, results)
+
+
+def test_a_function_of_a_run_is_computed_once_for_the_same_content(tmp_path):
+    from benchmarks.reporting.figure_cache import reused_for_run
+
+    @reused_for_run()
+    def mean_score(run, metric: str) -> pd.DataFrame:
+        calls.append(metric)
+        return run.results.groupby("method")[["value"]].mean()
+
+    run = _tiny_run(tmp_path)
+    first = mean_score(run, "auc")
+    run.manifest.update(started="t2", finished="t3")  # a resumed run: other times only
+    again = mean_score(run, "auc")
+    pd.testing.assert_frame_equal(again, first)
+    assert again is not first and calls == ["auc"]
+    mean_score(run, "nss")  # other arguments
+    assert mean_score(_tiny_run(tmp_path, value=0.75), "auc")["value"].iloc[0] == 0.5
+    run.manifest["model_ids"] = ["m2", "m1"]  # what a report reads of the manifest
+    mean_score(run, "auc")
+    assert calls == ["auc", "nss", "auc", "auc"]
+
+
+def test_a_function_of_the_stored_maps_is_recomputed_when_they_change(tmp_path):
+    from benchmarks.reporting.figure_cache import reused_for_run
+
+    @reused_for_run(maps=True)
+    def stored(run) -> list[str]:
+        calls.append("read")
+        return sorted(p.name for p in (run.path / "maps").iterdir())
+
+    run = _tiny_run(tmp_path)
+    (tmp_path / "maps" / "m1.npz").write_bytes(b"a")
+    assert stored(run) == stored(run) == ["m1.npz"]
+    (tmp_path / "maps" / "m1.npz").write_bytes(b"b")
+    stored(run)
+    assert calls == ["read", "read"]
+
+
+def test_an_unreadable_record_is_recomputed(tmp_path):
+    from benchmarks.reporting.figure_cache import reused_value
+    from datasets.io.storage import cache_home
+
+    assert reused_value("k", lambda: calls.append("x") or 1) == 1
+    (cache_home() / "values" / "k.pickle").write_bytes(b"not a pickle")
+    assert reused_value("k", lambda: calls.append("y") or 2) == 2
+    assert reused_value("k", lambda: calls.append("z") or 3) == 2
+    assert calls == ["x", "y"]

@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-from matplotlib.figure import Figure
+matplotlib.use("Agg")  # before pyplot is imported, by whichever module imports it first
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 from datasets.io import atomic_write
 
@@ -61,10 +64,12 @@ def save_figure(figure: Figure, path: str | os.PathLike, *, formats: Sequence[st
     for suffix in suffixes:
         target = path.with_suffix(suffix)
         metadata = {"Date": None} if suffix == ".svg" else {}
-        with atomic_write(target, "wb") as handle, plt.rc_context({"svg.hashsalt": "pcsal"}):
+        with atomic_write(target, "wb") as handle, matplotlib.rc_context({"svg.hashsalt": "pcsal"}):
             figure.savefig(handle, format=suffix[1:], dpi=dpi, metadata=metadata,
                            facecolor=figure.get_facecolor(),
                            bbox_inches="tight" if tight else None)
         paths.append(target)
-    plt.close(figure)
+    pyplot = sys.modules.get("matplotlib.pyplot")  # a figure made by pyplot: pyplot is loaded
+    if pyplot is not None:
+        pyplot.close(figure)
     return paths

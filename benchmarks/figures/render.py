@@ -27,15 +27,17 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import matplotlib
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 from scipy.spatial import cKDTree
 
 from benchmarks.figures.files import PIXEL_DPI
 from saliency.geometry import vertex_normals
+
+if TYPE_CHECKING:  # matplotlib's Figure and Agg canvas are imported when a grid is drawn
+    from matplotlib.figure import Figure
 
 #: Named viewpoints: (azimuth, elevation) in degrees. Azimuth turns about the
 #: up axis (positive: the camera moves to the shape's right), elevation lifts
@@ -755,6 +757,9 @@ def render_grid(
         (int(size[0]), int(size[1])), len(rows), n_columns, title=bool(title),
         column_titles=column_titles is not None, row_labels=row_labels is not None,
     )
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     figure = Figure(figsize=(layout.width / DPI, layout.height / DPI), dpi=DPI, facecolor="white")
     FigureCanvasAgg(figure)
     rasters: dict[tuple, Raster] = {}

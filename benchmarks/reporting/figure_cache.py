@@ -15,7 +15,13 @@ whose files still hold those bytes returns their paths without drawing.
 report's qualitative grids, keyed on the run's maps). :func:`reused_table`
 does the same for a table computed from a run's stored maps (the agreement
 between maps: every pair of maps of every model correlated), which a resumed
-run would otherwise recompute from the same files.
+run would otherwise recompute from the same files. :func:`reused_for_run`
+does it for any function of a run (Table 1 with its rank-sum tests, the
+summary, the sweep grids, the HTML charts and 3-D viewers): keyed on the
+run's results (every cell), the manifest entries a report reads (methods,
+models, dataset), optionally its stored maps, the arguments, the sources of
+the code that computes it and the versions of numpy, pandas, scipy and
+matplotlib; the value is pickled.
 **[choice]** The record lives in the user's cache, not in the report folder,
 so reports stay exactly what they were.
 """
@@ -27,6 +33,7 @@ import hashlib
 import importlib
 import json
 import pickle
+import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -36,10 +43,20 @@ import numpy as np
 import pandas as pd
 
 from benchmarks.runs.manifest import read_manifest
-from datasets.io import write_json
+from datasets.io import atomic_write, write_json
 from datasets.io.storage import cache_home
 
 PlotFunction = Callable[..., list[Path]]
+
+#: the manifest entries a report's tables, charts and viewers read (the rest, e.g. the start
+#: and end times a resumed run rewrites, only go into the report's header)
+RUN_CONTENT = ("methods", "model_ids", "dataset")
+#: the code a function of a run depends on besides its own module **[choice]**: the run
+#: reader (scores, maps), the reporting and figure code with the published reference data
+#: and the viewer's assets, the metric names
+RUN_CODE_PACKAGES = ("benchmarks/runs", "benchmarks/reporting", "benchmarks/figures", "metrics")
+#: whose versions can change a computed table or chart
+RUN_LIBRARIES = ("numpy", "pandas", "scipy", "matplotlib")
 
 
 def _file_digest(path: Path) -> str | None:
@@ -102,6 +119,83 @@ def maps_table_key(run_dir: Path, name: str, labels: Sequence[str], model_ids: S
         digest.update(_source_digest(module_name).encode())
     _stored_maps(digest, run_dir)
     return digest.hexdigest()
+
+
+@functools.cache
+def _run_code_digest() -> str:
+    """sha256 of every file under :data:`RUN_CODE_PACKAGES` (sources, reference data, assets)."""
+    root = Path(__file__).resolve().parents[2]
+    digest = hashlib.sha256()
+    for package in RUN_CODE_PACKAGES:
+        for path in sorted((root / package).rglob("*")):
+            if path.is_file() and "__pycache__" not in path.parts:
+                digest.update(path.relative_to(root).as_posix().encode())
+                digest.update(hashlib.sha256(path.read_bytes()).digest())
+    for name in RUN_LIBRARIES:
+        module = sys.modules.get(name) or importlib.import_module(name)
+        digest.update(f"{name}={module.__version__}".encode())
+    return digest.hexdigest()
+
+
+def run_key(run: Any, name: str, arguments: tuple, *, maps: bool = False) -> str:
+    """sha256 of what function ``name`` of a run (``LoadedRun``) computes from.
+
+    The run's results (every column's values, hashed with
+    ``pandas.util.hash_pandas_object``, and the column names), its manifest's
+    :data:`RUN_CONTENT`, ``arguments`` (pickled), the code
+    (:func:`_run_code_digest`) and, with ``maps``, the stored maps' bytes.
+    """
+    digest = hashlib.sha256(name.encode())
+    digest.update(_run_code_digest().encode())
+    results = run.results
+    digest.update(json.dumps([list(map(str, results.columns)), str(results.dtypes.to_dict())]
+                             ).encode())
+    digest.update(pd.util.hash_pandas_object(results, index=True).to_numpy().tobytes())
+    digest.update(json.dumps([run.manifest.get(k) for k in RUN_CONTENT], sort_keys=True,
+                             default=str).encode())
+    digest.update(pickle.dumps(arguments, protocol=4))
+    if maps:
+        _stored_maps(digest, run.path)
+    return digest.hexdigest()
+
+
+def reused_value(key: str, compute: Callable[[], Any]) -> Any:
+    """``compute()``, or the value pickled for ``key`` by an earlier call.
+
+    ``key`` must identify everything the value depends on (:func:`run_key`).
+    A record that cannot be read back (truncated, written by other library
+    versions) is recomputed and replaced.
+    """
+    record = cache_home() / "values" / f"{key}.pickle"
+    if record.is_file():
+        try:
+            return pickle.loads(record.read_bytes())
+        except Exception:  # any unreadable record is recomputed
+            pass
+    value = compute()
+    record.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_write(record, "wb") as handle:
+        pickle.dump(value, handle, protocol=pickle.HIGHEST_PROTOCOL)
+    return value
+
+
+def reused_for_run(*, maps: bool = False) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """Decorate ``function(run, *args, **kwargs)``: reuse its value while its inputs are the same.
+
+    ``maps``: the function also reads the run's stored maps (and, through
+    the manifest's dataset, its models).
+    """
+    def decorate(function: Callable[..., Any]) -> Callable[..., Any]:
+        name = f"{function.__module__}.{function.__qualname__}"
+
+        @functools.wraps(function)
+        def wrapper(run: Any, *args: Any, **kwargs: Any) -> Any:
+            key = run_key(run, name, (args, sorted(kwargs.items())), maps=maps)
+            return reused_value(key, lambda: function(run, *args, **kwargs))
+
+        return wrapper
+
+    return decorate
 
 
 def reused_table(key: str, compute: Callable[[], pd.DataFrame]) -> pd.DataFrame:

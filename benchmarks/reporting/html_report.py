@@ -33,6 +33,7 @@ from benchmarks.figures.viewer import (
     scene_data,
     viewer_html,
 )
+from benchmarks.reporting.figure_cache import reused_for_run
 from benchmarks.reporting.markdown_html import markdown_to_html
 from benchmarks.reporting.published import AVERAGE
 from benchmarks.reporting.tables import HEADLINE_METRICS, standard_error, table_class_order
@@ -52,6 +53,7 @@ DECIMATION_NOTE = (
 )
 
 
+@reused_for_run()
 def metric_chart(run: LoadedRun, metric: str, chart_id: str) -> str:
     """Per-class bars of ``metric`` (mean ± s.e. over models; then all models), one per method.
 
@@ -116,6 +118,7 @@ def model_maps(run: LoadedRun, model, captions: dict[tuple[str, str], str]) -> l
     return maps
 
 
+@reused_for_run(maps=True)
 def viewers_section(run: LoadedRun, model_ids: Sequence[str] | None = None) -> str:
     """The "3-D maps" section: one viewer per model (default: the first of each class)."""
     ids = ([str(m) for m in model_ids] if model_ids

@@ -14,9 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy.stats import ranksums
 
-from benchmarks.reporting.figure_cache import maps_table_key, reused_table
+from benchmarks.reporting.figure_cache import maps_table_key, reused_for_run, reused_table
 from benchmarks.reporting.published import AVERAGE, published_columns, shrec_class_order
 from benchmarks.runs.runner import LoadedRun
 from datasets.io import atomic_write
@@ -87,14 +86,13 @@ class Table1:
         out = pd.DataFrame(index=self.stats.index)
         out.index.name = "class"
         for method in self.stats.columns.get_level_values(0).unique():
-            cell = self.stats[method]
-            text = cell["mean"].map(lambda v: f"{v:.{decimals}f}") + " ± " + cell["se"].map(
-                lambda v: "n/a" if np.isnan(v) else f"{v:.{decimals}f}"
-            )
-            marker = np.where(cell["p"] < SIGNIFICANCE, "*", "")
+            means, errors, p_values = (self.stats[(method, stat)].to_numpy(dtype=np.float64)
+                                       for stat in ("mean", "se", "p"))
             out[method] = [
-                "" if np.isnan(m) else t + k for t, k, m in zip(text, marker, cell["mean"],
-                                                                strict=True)
+                "" if np.isnan(m) else f"{m:.{decimals}f} ± "
+                + ("n/a" if np.isnan(e) else f"{e:.{decimals}f}")
+                + ("*" if p < SIGNIFICANCE else "")
+                for m, e, p in zip(means, errors, p_values, strict=True)
             ]
         if self.published is not None:
             for column in self.published.columns:
@@ -129,6 +127,7 @@ class Table1:
         return notes
 
 
+@reused_for_run()
 def table1(run: LoadedRun, metric: str = "auc", published: bool = True) -> Table1:
     """Per-class table of ``metric`` in the paper's layout (classes as rows, methods as columns).
 
@@ -147,6 +146,8 @@ def table1(run: LoadedRun, metric: str = "auc", published: bool = True) -> Table
     ValueError
         The run has no successful rows of ``metric``.
     """
+    from scipy.stats import ranksums  # scipy.stats costs a second to import: only here
+
     scores = run.scores(metric)
     if scores.empty:
         raise ValueError(f"run {run.name}: no successful {metric!r} scores to tabulate")
@@ -197,6 +198,7 @@ def table1(run: LoadedRun, metric: str = "auc", published: bool = True) -> Table
     return Table1(stats, reference_columns, paper, metric, note)
 
 
+@reused_for_run()
 def summary_table(run: LoadedRun, metrics: tuple[str, ...] | None = None) -> pd.DataFrame:
     """Per method: mean and standard error of each metric over models, failures, seconds.
 
@@ -266,6 +268,7 @@ def _map_agreement(run: LoadedRun) -> pd.DataFrame:
     return table
 
 
+@reused_for_run()
 def sweep_scores(run: LoadedRun, metric: str = "auc", row: str = "lam",
                  column: str = "fusion") -> pd.DataFrame:
     """Mean and standard error of ``metric`` for each setting of a two-parameter grid.

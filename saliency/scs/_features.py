@@ -10,7 +10,6 @@ holds what is specific to the features: channel scaling and ``d``.
 from __future__ import annotations
 
 import numpy as np
-from scipy.stats import rankdata
 
 from saliency.base import minmax
 
@@ -45,6 +44,8 @@ def scale_channels(values: np.ndarray, mode: str) -> np.ndarray:
     if mode == "minmax":
         scaled = np.column_stack([minmax(column) for column in columns.T])
     elif mode == "rank":
+        from scipy.stats import rankdata  # scipy.stats costs a second to import: only here
+
         scaled = (rankdata(columns, axis=0) - 1.0) / max(len(values) - 1, 1)
     elif mode == "standard":
         centred = columns - columns.mean(axis=0)
