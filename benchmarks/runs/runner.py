@@ -358,11 +358,10 @@ def _write_maps(path: Path, maps: dict[str, np.ndarray]) -> None:
         np.savez_compressed(handle, **maps)
 
 
-def _pending_specs(part: Path, specs: Sequence[MethodSpec]) -> list[MethodSpec]:
-    """Specs not yet scored successfully for the model of ``part``."""
-    if not part.exists():
+def _pending_specs(done: pd.DataFrame | None, specs: Sequence[MethodSpec]) -> list[MethodSpec]:
+    """Specs not yet scored successfully in a model's part (``done``; None: no part yet)."""
+    if done is None:
         return list(specs)
-    done = _read_part(part)
     ok = set(done.loc[done["status"].isin([OK, UNSCORED]), "method"])
     return [spec for spec in specs if spec.label not in ok]
 
@@ -645,10 +644,14 @@ def run_benchmark(
     write_manifest(run_dir, manifest)
 
     tasks = []
+    done: dict[str, pd.DataFrame] = {}  # parts with nothing left to do, read once
     for model_id in ids:
         part = run_dir / "parts" / f"{model_file_stem(model_id)}.csv"
-        pending = _pending_specs(part, specs)
-        if pending:
+        rows = _read_part(part) if part.exists() else None
+        pending = _pending_specs(rows, specs)
+        if not pending:
+            done[model_id] = rows
+        else:
             tasks.append(ModelTask(dataset, model_id, pending, reference, seed,
                                    str(cache.root), cache.enabled, tuple(chosen_metrics),
                                    weighting))
@@ -671,10 +674,10 @@ def run_benchmark(
             bar.update(1)
 
     labels = [spec.label for spec in specs]
-    parts = [
-        _read_part(run_dir / "parts" / f"{model_file_stem(i)}.csv") for i in ids
-    ]
-    results = pd.concat(parts, ignore_index=True)
+    results = pd.concat([
+        done[i] if i in done else _read_part(run_dir / "parts" / f"{model_file_stem(i)}.csv")
+        for i in ids
+    ], ignore_index=True)
     results = results[results["method"].isin(labels)].reset_index(drop=True)
     results["run"] = run_dir.name
     write_results(run_dir, results)
