@@ -213,3 +213,29 @@ def test_a_boolean_parameter_is_read_by_its_constraint(tmp_path, cli_dirs, capsy
     assert main([*argv, option, bad, "--name", "bad"]) == 2
     assert ("method 'lee': parameter 'suppression' must be a boolean"
             in capsys.readouterr().err)
+
+
+def test_reports_written_side_by_side_are_the_ones_written_in_turn(tmp_path, cli_dirs):
+    from benchmarks.cli.run_cmd import write_reports
+    from benchmarks.runs.runner import load_run
+
+    for name in ("a", "b"):
+        argv = ["run", "--models", MODELS, "--methods", "rs,uniform", "--quiet", "--no-history",
+                "--name", name, *cli_dirs]
+        assert main(argv) == 0
+    runs = [load_run(tmp_path / "runs" / name) for name in ("a", "b")]
+    reports = [(runs[0], {}), (runs[1], {"links": [("a", tmp_path / "runs/a/report/index.md")]})]
+
+    def written(folder: str) -> dict[str, bytes]:
+        files = sorted((tmp_path / "runs" / folder / "report").rglob("*"))
+        return {p.name: p.read_bytes() for p in files if p.is_file()}
+
+    in_turn = write_reports(reports, workers=1)
+    first = {name: written(name) for name in ("a", "b")}
+    for name in ("a", "b"):  # drawn again, not reused from the figure records
+        for path in (tmp_path / "runs" / name / "report").rglob("*.*"):
+            path.unlink()
+    assert write_reports(reports, workers=2) == in_turn
+    assert {name: written(name) for name in ("a", "b")} == first
+    assert "runs/a/report/index.md" not in first["a"]["index.md"].decode()
+    assert "../../a/report/index.md" in first["b"]["index.md"].decode()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from benchmarks.cli.options import (
     DEFAULT_METHODS,
@@ -28,6 +29,9 @@ from benchmarks.runs.specs import (
     parse_spec_list,
 )
 from saliency import available_methods
+
+if TYPE_CHECKING:
+    from benchmarks.runs.runner import LoadedRun
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -53,8 +57,29 @@ def reproduce_methods(dataset) -> list[MethodSpec]:
     return specs
 
 
+def write_reports(reports: list[tuple[LoadedRun, dict[str, Any]]], workers: int
+                  ) -> list[Path]:
+    """``write_report(run, **options)`` of each ``(run, options)``; their ``index.md`` paths.
+
+    With ``workers`` > 1 the reports are written side by side in joblib's
+    workers **[choice]**: on a first ``pcsal reproduce`` the sweep's report
+    and the main one (figures drawn, qualitative grids rendered: about 14 and
+    11 s of CPU) would otherwise take turns on one core while the others idle.
+    A resumed run, whose figures and tables are reused, writes them here, one
+    after the other, rather than start workers.
+    """
+    from benchmarks.reporting.report import write_report
+
+    if workers <= 1 or len(reports) <= 1:
+        return [write_report(run, **options) for run, options in reports]
+    from joblib import Parallel, delayed
+
+    return Parallel(n_jobs=min(workers, len(reports)))(
+        delayed(write_report)(run, **options) for run, options in reports)
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from benchmarks.reporting.report import has_qualitative, write_report
+    from benchmarks.reporting.report import has_qualitative, report_index
 
     if args.data is not None:
         if not Path(args.data).is_dir():
@@ -66,7 +91,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     kind = args.dataset.split(":", 1)[0]
     base = args.name or ("reproduce" if kind == "synthetic" else f"reproduce-{kind}")
     run, summary = execute(args, specs, base, dataset=dataset)
-    failures = len(summary.failures)
+    failures, computed = len(summary.failures), summary.computed_models
+    reports: list[tuple[LoadedRun, dict[str, Any]]] = []
     links = []
     if not args.no_sweep and "scs" in available_methods():
         sweep_run, sweep_summary = execute(
@@ -76,10 +102,14 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             dataset=dataset,
         )
         failures += len(sweep_summary.failures)
-        sweep_index = write_report(sweep_run)
-        links.append(("λ and fusion sweep of scs", sweep_index))
-    index = write_report(run, qualitative=has_qualitative() and not args.no_qualitative,
-                         links=links)
+        computed = max(computed, sweep_summary.computed_models)
+        reports.append((sweep_run, {}))
+        links.append(("λ and fusion sweep of scs", report_index(sweep_run.path)))
+    reports.append((run, {"qualitative": has_qualitative() and not args.no_qualitative,
+                          "links": links}))
+    # side by side only when this call ran models in workers (a first run: figures to draw)
+    workers = 1 if args.jobs == 1 or args.backend != "joblib" else min(2, computed)
+    index = write_reports(reports, workers)[-1]
     print_summary(run)
     print(f"report: {index}  ({time.perf_counter() - start:.1f} s in all; explore it: "
           f"{index.with_suffix('.html')})")

@@ -67,6 +67,11 @@ def qualitative_figures(run_dir: Path, out_dir: Path,
         qualitative_grid(run_dir, model_ids=model_ids, out_path=out_dir / "qualitative.png")))
 
 
+def report_index(run_dir: str | Path) -> Path:
+    """Where :func:`write_report` writes a run's ``index.md`` by default."""
+    return Path(run_dir) / "report" / "index.md"
+
+
 def _relative(path: Path, start: Path) -> str:
     """``path`` relative to ``start`` for a Markdown link (``..`` allowed)."""
     return Path(os.path.relpath(path.resolve(), start.resolve())).as_posix()
@@ -138,7 +143,7 @@ def write_report(
     Path of ``index.md``.
     """
     run = run if isinstance(run, LoadedRun) else load_run(run)
-    out = Path(out_dir) if out_dir is not None else run.path / "report"
+    out = Path(out_dir) if out_dir is not None else report_index(run.path).parent
     figures = out / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     manifest = run.manifest

@@ -470,7 +470,7 @@ def _outcomes(tasks: list[ModelTask], jobs: int, backend: str,
             for future in as_completed(futures):
                 yield future.result()
         return
-    if jobs == 1:
+    if jobs == 1 or not tasks:
         yield from map(evaluate_model, tasks)
         return
     from joblib import Parallel, delayed
@@ -659,9 +659,8 @@ def run_benchmark(
     # methods, or here for dask; later workers load them from numba's cache), and keep that
     # time out of every model's seconds; a resumed run with nothing left to compute keeps the
     # time of the run that compiled
-    if backend == "joblib":
+    if tasks and backend == "joblib":  # (nothing to compute: joblib is not even imported)
         jobs = _joblib_workers(jobs, len(tasks))
-    if tasks and backend == "joblib":
         manifest["compile_seconds"] = round(warm_up_in_workers(specs, jobs), 2)
     elif tasks:
         manifest["compile_seconds"] = round(warm_up(specs), 2)
