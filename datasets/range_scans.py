@@ -31,7 +31,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import trimesh
 
 from datasets.derived import DerivedDataset
 from datasets.model import Dataset, Model
@@ -103,6 +102,8 @@ def _image_basis(direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _intersector(vertices: np.ndarray, faces: np.ndarray, engine: str):
+    import trimesh  # only to scan: importing the module (the CLI does) does not load it
+
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     if engine == "embree":
         from trimesh.ray.ray_pyembree import RayMeshIntersector

@@ -64,10 +64,10 @@ import json
 import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
-import trimesh
 from scipy import sparse
 from scipy.sparse import csgraph
 from scipy.spatial.transform import Rotation
@@ -97,6 +97,8 @@ class SyntheticShape:
 
 @functools.cache
 def _unit_icosphere() -> tuple[np.ndarray, np.ndarray]:
+    import trimesh  # only to generate: a model read back from its file does not need it
+
     sphere = trimesh.creation.icosphere(subdivisions=ICOSPHERE_SUBDIVISIONS)
     directions = np.asarray(sphere.vertices, dtype=np.float64)
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
@@ -326,7 +328,7 @@ def _generator_code() -> str:
 
     root = Path(__file__).resolve().parents[1]
     parts = [sources_hash(root / name) for name in ("datasets", "metrics", "saliency")]
-    return "-".join([*parts, np.__version__, scipy.__version__, trimesh.__version__])
+    return "-".join([*parts, np.__version__, scipy.__version__, metadata.version("trimesh")])
 
 
 def generated_path(seed: int, class_name: str, index: int, n_participants: int) -> Path:

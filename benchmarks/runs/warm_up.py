@@ -23,7 +23,6 @@ import time
 from collections.abc import Sequence
 
 import numpy as np
-import trimesh
 
 from benchmarks.runs.specs import MethodSpec
 from saliency import make_method
@@ -57,6 +56,8 @@ def warm_up_mesh() -> tuple[np.ndarray, np.ndarray]:
     The bumps (a smooth function of the direction) keep curvature and saliency
     from being constant, so that no method takes a degenerate shortcut.
     """
+    import trimesh  # a resumed run, which warms nothing up, does not import it
+
     sphere = trimesh.creation.icosphere(subdivisions=WARM_UP_SUBDIVISIONS)
     vertices = np.asarray(sphere.vertices, dtype=np.float64)
     x, y, z = vertices.T
