@@ -140,17 +140,14 @@ def _run_code_digest() -> str:
 def run_key(run: Any, name: str, arguments: tuple, *, maps: bool = False) -> str:
     """sha256 of what function ``name`` of a run (``LoadedRun``) computes from.
 
-    The run's results (every column's values, hashed with
-    ``pandas.util.hash_pandas_object``, and the column names), its manifest's
+    The run's results (``LoadedRun.results_digest``: every cell, hashed once per
+    run read), its manifest's
     :data:`RUN_CONTENT`, ``arguments`` (pickled), the code
     (:func:`_run_code_digest`) and, with ``maps``, the stored maps' bytes.
     """
     digest = hashlib.sha256(name.encode())
     digest.update(_run_code_digest().encode())
-    results = run.results
-    digest.update(json.dumps([list(map(str, results.columns)), str(results.dtypes.to_dict())]
-                             ).encode())
-    digest.update(pd.util.hash_pandas_object(results, index=True).to_numpy().tobytes())
+    digest.update(run.results_digest.encode())
     digest.update(json.dumps([run.manifest.get(k) for k in RUN_CONTENT], sort_keys=True,
                              default=str).encode())
     digest.update(pickle.dumps(arguments, protocol=4))

@@ -711,6 +711,16 @@ class LoadedRun:
     def name(self) -> str:
         return self.path.name
 
+    @functools.cached_property
+    def results_digest(self) -> str:
+        """sha256 of the results' column names, dtypes and every cell
+        (``pandas.util.hash_pandas_object``), computed once: what the report's
+        reused values are keyed on (:func:`benchmarks.reporting.figure_cache.run_key`)."""
+        digest = hashlib.sha256(repr([list(map(str, self.results.columns)),
+                                      [str(t) for t in self.results.dtypes]]).encode())
+        digest.update(pd.util.hash_pandas_object(self.results, index=True).to_numpy().tobytes())
+        return digest.hexdigest()
+
     @property
     def methods(self) -> list[str]:
         """Method labels in the order they were given."""
