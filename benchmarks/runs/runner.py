@@ -358,11 +358,10 @@ def _write_maps(path: Path, maps: dict[str, np.ndarray]) -> None:
         np.savez_compressed(handle, **maps)
 
 
-def _pending_specs(part: Path, specs: Sequence[MethodSpec]) -> list[MethodSpec]:
-    """Specs not yet scored successfully for the model of ``part``."""
-    if not part.exists():
+def _pending_specs(done: pd.DataFrame | None, specs: Sequence[MethodSpec]) -> list[MethodSpec]:
+    """Specs not yet scored successfully in a model's part (``done``; None: no part yet)."""
+    if done is None:
         return list(specs)
-    done = _read_part(part)
     ok = set(done.loc[done["status"].isin([OK, UNSCORED]), "method"])
     return [spec for spec in specs if spec.label not in ok]
 
@@ -471,7 +470,7 @@ def _outcomes(tasks: list[ModelTask], jobs: int, backend: str,
             for future in as_completed(futures):
                 yield future.result()
         return
-    if jobs == 1:
+    if jobs == 1 or not tasks:
         yield from map(evaluate_model, tasks)
         return
     from joblib import Parallel, delayed
@@ -645,10 +644,14 @@ def run_benchmark(
     write_manifest(run_dir, manifest)
 
     tasks = []
+    done: dict[str, pd.DataFrame] = {}  # parts with nothing left to do, read once
     for model_id in ids:
         part = run_dir / "parts" / f"{model_file_stem(model_id)}.csv"
-        pending = _pending_specs(part, specs)
-        if pending:
+        rows = _read_part(part) if part.exists() else None
+        pending = _pending_specs(rows, specs)
+        if not pending:
+            done[model_id] = rows
+        else:
             tasks.append(ModelTask(dataset, model_id, pending, reference, seed,
                                    str(cache.root), cache.enabled, tuple(chosen_metrics),
                                    weighting))
@@ -656,9 +659,8 @@ def run_benchmark(
     # methods, or here for dask; later workers load them from numba's cache), and keep that
     # time out of every model's seconds; a resumed run with nothing left to compute keeps the
     # time of the run that compiled
-    if backend == "joblib":
+    if tasks and backend == "joblib":  # (nothing to compute: joblib is not even imported)
         jobs = _joblib_workers(jobs, len(tasks))
-    if tasks and backend == "joblib":
         manifest["compile_seconds"] = round(warm_up_in_workers(specs, jobs), 2)
     elif tasks:
         manifest["compile_seconds"] = round(warm_up(specs), 2)
@@ -671,10 +673,10 @@ def run_benchmark(
             bar.update(1)
 
     labels = [spec.label for spec in specs]
-    parts = [
-        _read_part(run_dir / "parts" / f"{model_file_stem(i)}.csv") for i in ids
-    ]
-    results = pd.concat(parts, ignore_index=True)
+    results = pd.concat([
+        done[i] if i in done else _read_part(run_dir / "parts" / f"{model_file_stem(i)}.csv")
+        for i in ids
+    ], ignore_index=True)
     results = results[results["method"].isin(labels)].reset_index(drop=True)
     results["run"] = run_dir.name
     write_results(run_dir, results)
@@ -708,6 +710,16 @@ class LoadedRun:
     @property
     def name(self) -> str:
         return self.path.name
+
+    @functools.cached_property
+    def results_digest(self) -> str:
+        """sha256 of the results' column names, dtypes and every cell
+        (``pandas.util.hash_pandas_object``), computed once: what the report's
+        reused values are keyed on (:func:`benchmarks.reporting.figure_cache.run_key`)."""
+        digest = hashlib.sha256(repr([list(map(str, self.results.columns)),
+                                      [str(t) for t in self.results.dtypes]]).encode())
+        digest.update(pd.util.hash_pandas_object(self.results, index=True).to_numpy().tobytes())
+        return digest.hexdigest()
 
     @property
     def methods(self) -> list[str]:
