@@ -174,6 +174,7 @@ def _height_map_moments(points, indptr, indices, centres, radii, cell_index, bas
     largest = 0
     for i in range(indptr.shape[0] - 1):
         largest = max(largest, indptr[i + 1] - indptr[i])
+    members = np.empty((largest, 3))  # the ball's points, gathered once for three passes
     local = np.empty((largest, 3))
     weighted = np.empty((grid, grid))
     total = np.empty((grid, grid))
@@ -185,18 +186,19 @@ def _height_map_moments(points, indptr, indices, centres, radii, cell_index, bas
             continue
         centre = centres[i]
         mean[:] = 0.0
-        for k in range(start, stop):
+        for k in range(size):
+            j = indices[start + k]
             for a in range(3):
-                mean[a] += points[indices[k], a]
+                members[k, a] = points[j, a]
+                mean[a] += members[k, a]
         for a in range(3):
             mean[a] /= size
         covariance[:, :] = 0.0
-        for k in range(start, stop):
-            j = indices[k]
+        for k in range(size):
             for a in range(3):
-                da = points[j, a] - mean[a]
+                da = members[k, a] - mean[a]
                 for b in range(a + 1):
-                    covariance[a, b] += da * (points[j, b] - mean[b])
+                    covariance[a, b] += da * (members[k, b] - mean[b])
         for a in range(3):
             for b in range(a):
                 covariance[b, a] = covariance[a, b]
@@ -204,11 +206,10 @@ def _height_map_moments(points, indptr, indices, centres, radii, cell_index, bas
         # members in the tangent frame (u, v, normal) of the centre, in units of the radius
         kept = 0
         scale = 1.0 / radii[i]
-        for k in range(start, stop):
-            j = indices[k]
-            dx = points[j, 0] - points[centre, 0]
-            dy = points[j, 1] - points[centre, 1]
-            dz = points[j, 2] - points[centre, 2]
+        for k in range(size):
+            dx = members[k, 0] - points[centre, 0]
+            dy = members[k, 1] - points[centre, 1]
+            dz = members[k, 2] - points[centre, 2]
             u = (dx * vectors[0, 2] + dy * vectors[1, 2] + dz * vectors[2, 2]) * scale
             v = (dx * vectors[0, 1] + dy * vectors[1, 1] + dz * vectors[2, 1]) * scale
             if u * u + v * v > 1.0:
