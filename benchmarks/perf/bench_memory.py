@@ -14,6 +14,12 @@ The probe's address space is capped at :data:`ADDRESS_SPACE_CAP` so that a
 method far over the limit fails with a ``MemoryError`` instead of taking a
 shared machine's memory, and it is stopped after :data:`TIMEOUT_SECONDS`.
 
+Measured figures are in the README ("Peak memory at 10^6 points"). Tao, Liu
+and Wu scale with the square of the cloud (balls of a fixed fraction of R):
+Tao took 1,697 s at 10^6 points (1.30 GiB) under a load of 9, near half of
+:data:`TIMEOUT_SECONDS`; Wu, with its contrast balls of 0.12 R on top, may
+exceed it on a loaded machine.
+
 Run with::
 
     .venv/bin/pytest benchmarks/perf/bench_memory.py --benchmark-only -p no:cacheprovider -s
