@@ -16,9 +16,9 @@ shared machine's memory, and it is stopped after :data:`TIMEOUT_SECONDS`.
 
 Measured figures are in the README ("Peak memory at 10^6 points"). Tao, Liu
 and Wu scale with the square of the cloud (balls of a fixed fraction of R):
-Tao took 1,697 s at 10^6 points (1.30 GiB) under a load of 9, near half of
-:data:`TIMEOUT_SECONDS`; Wu, with its contrast balls of 0.12 R on top, may
-exceed it on a loaded machine.
+Tao took 1,697 s at 10^6 points (1.30 GiB) and Wu 2,591 s (1.07 GiB) under a
+load of 6-10, within :data:`TIMEOUT_SECONDS` but not by much; Liu (Tao's
+pipeline without the area estimate) was not run at 10^6.
 
 Run with::
 
