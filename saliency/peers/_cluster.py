@@ -230,10 +230,14 @@ def cluster_probabilities(
     weight = np.empty(total)
     x = np.ascontiguousarray(x, dtype=np.float64)
     descriptors = np.ascontiguousarray(descriptors, dtype=np.float64)
+    # each cluster's reachable clusters' centroids and means, one bin after the other
+    reach_centroids = _runs_by_column(centroids, reach_indptr, reach_indices)
+    reach_means = _runs_by_column(means, reach_indptr, reach_indices)
+    longest = int(np.diff(reach_indptr).max(initial=0))
     over_row_blocks(n, lambda start, stop: _assignment_exponents(
-        x, descriptors, labels, reach_indptr, reach_indices, centroids, means,
+        x, descriptors, labels, reach_indptr, reach_indices, reach_centroids, reach_means,
         max(spatial_var, 1e-300), max(descriptor_var, 1e-300), indptr, cluster, weight,
-        start, stop))
+        longest, start, stop))
     np.exp(weight, out=weight)
     weight[np.repeat(sizes <= 1, sizes)] = 1.0
     # columns, then rows, normalised in place: the values and sums of the sparse products
@@ -390,30 +394,65 @@ def _breadth_first(neighbours_indptr, neighbours, levels, indptr, indices
 
 
 @numba.njit(cache=True, nogil=True)
-def _assignment_exponents(x, descriptors, labels, reach_indptr, reach_indices, centroids,
-                          means, spatial_var, descriptor_var, indptr, cluster, exponent, start,
-                          stop):  # pragma: no cover - compiled
+def _runs_by_column(values, reach_indptr, reach_indices):  # pragma: no cover - compiled
+    """``values[reach_indices[a:b]].T`` of every run ``a:b`` of ``reach_indptr``, flattened
+    one after the other: run ``j``'s column ``c`` starts at ``D * a + c * (b - a)``."""
+    out = np.empty(values.shape[1] * reach_indices.shape[0])
+    for j in range(reach_indptr.shape[0] - 1):
+        first, count = reach_indptr[j], reach_indptr[j + 1] - reach_indptr[j]
+        run = out[values.shape[1] * first:values.shape[1] * (first + count)]
+        for c in range(values.shape[1]):
+            for m in range(count):
+                run[c * count + m] = values[reach_indices[first + m], c]
+    return out
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _assignment_exponents(x, descriptors, labels, reach_indptr, reach_indices, reach_centroids,
+                          reach_means, spatial_var, descriptor_var, indptr, cluster, exponent,
+                          longest, start, stop):  # pragma: no cover - compiled
     """``-|x_i - c_k|^2 / (2 s) - 5 chi2(h_i, m_k) / (2 f)`` for the points ``start..stop-1``
     and every cluster ``k`` reachable from their own, into their CSR slots (``indptr``;
-    clusters in ``reach`` order)."""
+    clusters in ``reach`` order).
+
+    ``reach_centroids`` and ``reach_means`` are the centroids and means of the reachable
+    clusters by :func:`_runs_by_column`: a bin is taken for all of a point's clusters at
+    once (vector lanes), each chi-square still summed in bin order. A bin of zero sum adds
+    0, as the chi-square skips it: the descriptors are non-negative (FPFH percentages), so
+    both sides are 0 there.
+    """
+    spatial = np.empty(max(longest, 1))
+    chi2 = np.empty(max(longest, 1))
+    dims = descriptors.shape[1]
     for i in range(start, stop):
         g = labels[i]
+        first = reach_indptr[g]
+        count = reach_indptr[g + 1] - first
+        run = reach_centroids[3 * first:3 * (first + count)]
+        for m in range(count):
+            d = x[i, 0] - run[m]
+            spatial[m] = d * d
+            chi2[m] = 0.0
+        for a in range(1, 3):
+            column = run[a * count:(a + 1) * count]
+            for m in range(count):
+                d = x[i, a] - column[m]
+                spatial[m] += d * d
+        run = reach_means[dims * first:dims * (first + count)]
+        for b in range(dims):
+            h = descriptors[i, b]
+            column = run[b * count:(b + 1) * count]
+            for m in range(count):
+                t = h + column[m]
+                d = h - column[m]
+                chi2[m] += d * d / (t if t > 0.0 else 1.0)
         slot = indptr[i]
-        for m in range(reach_indptr[g], reach_indptr[g + 1]):
-            c = reach_indices[m]
-            spatial = 0.0
-            for a in range(3):
-                d = x[i, a] - centroids[c, a]
-                spatial += d * d
-            chi2 = 0.0
-            for b in range(descriptors.shape[1]):
-                t = descriptors[i, b] + means[c, b]
-                if t > 0.0:
-                    d = descriptors[i, b] - means[c, b]
-                    chi2 += d * d / t
-            cluster[slot] = c
-            exponent[slot] = -0.5 * spatial / spatial_var - 2.5 * chi2 / descriptor_var
-            slot += 1
+        out_cluster = cluster[slot:slot + count]
+        out_exponent = exponent[slot:slot + count]
+        clusters = reach_indices[first:first + count]
+        for m in range(count):
+            out_cluster[m] = clusters[m]
+            out_exponent[m] = -0.5 * spatial[m] / spatial_var - 2.5 * chi2[m] / descriptor_var
 
 
 def cluster_adjacency(x: np.ndarray, labels: np.ndarray, radius: float) -> sparse.csr_matrix:
