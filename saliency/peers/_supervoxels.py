@@ -223,14 +223,24 @@ def _assignment_pass(
     return True, max(part[1] for part in own), max(part[2] for part in own)
 
 
-@numba.njit(cache=True, nogil=True)
+VOXEL_BLOCK = 16
+"""Consecutive voxels (neighbours in the grid's cell order) that share one list of the
+clusters whose window may hold them, in :func:`_assign_voxels`."""
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _assign_voxels(centroids, histograms, means, labels, best, live, centre_x, centre_y,
                    centre_z, window_squared, spatial_scale, fpfh_scale, fpfh_importance, start,
                    stop):  # pragma: no cover - compiled
     """Voxels ``start..stop-1`` of :func:`_assignment_pass`; ``live`` the non-empty clusters
     (increasing), ``centre_*`` their centres.
 
-    A candidate's chi-square is summed only while it can still win: the
+    A voxel looks only at the clusters of its block (:data:`VOXEL_BLOCK`) whose centre is
+    within the window of the block's bounding box (:func:`_clusters_near_box`: the others
+    are outside the window of every voxel of the block), in label order. A candidate whose
+    spatial term alone reaches ``best[v]`` or the own cluster's distance cannot win and is
+    passed over on a test of its squared distance, widened by 1e-9 against round-off. A
+    candidate's chi-square is summed only while it can still win: the
     distance grows with every term, so a candidate stops once its partial
     distance reaches the best one so far (or ``best[v]``, which it must beat,
     or, for a lower label, exceeds the voxel's own cluster's). The labels and
@@ -239,57 +249,116 @@ def _assign_voxels(centroids, histograms, means, labels, best, live, centre_x, c
     found_own = False
     next_spatial = 0.0
     next_fpfh = 0.0
+    near = np.empty(live.shape[0], np.int64)
+    near_x = np.empty(live.shape[0])
+    near_y = np.empty(live.shape[0])
+    near_z = np.empty(live.shape[0])
     spatial = np.empty(live.shape[0])
-    for v in range(start, stop):
-        x0, x1, x2 = centroids[v, 0], centroids[v, 1], centroids[v, 2]
-        for m in range(live.shape[0]):
-            d0 = x0 - centre_x[m]
-            d1 = x1 - centre_y[m]
-            d2 = x2 - centre_z[m]
-            spatial[m] = d0 * d0 + d1 * d1 + d2 * d2
-        own = labels[v]
-        own_distance = np.inf
-        in_own_window = False
-        own_slot = np.searchsorted(live, own) if own >= 0 else live.shape[0]
-        if own_slot < live.shape[0] and live[own_slot] == own and (
-                spatial[own_slot] <= window_squared):
-            chi2 = _chi2_below(histograms, means, v, own, spatial[own_slot], np.inf,
-                               spatial_scale, fpfh_scale, fpfh_importance)
-            own_distance = spatial[own_slot] / spatial_scale + fpfh_importance * chi2 / fpfh_scale
-            in_own_window = True
-            if not found_own or spatial[own_slot] > next_spatial:
-                next_spatial = spatial[own_slot]
-            if not found_own or chi2 > next_fpfh:
-                next_fpfh = chi2
-            found_own = True
-        candidate = -1
-        candidate_distance = np.inf
-        for m in range(live.shape[0]):
-            if not spatial[m] <= window_squared:
-                continue
-            c = live[m]
-            if c == own:
-                if own_distance < candidate_distance:
-                    candidate_distance = own_distance
-                    candidate = c
-                continue
-            # a lower label than the own cluster's wins a tie with it, a higher one comes after
-            bound = min(candidate_distance, best[v])
-            if c < own and in_own_window:
+    for block in range(start, stop, VOXEL_BLOCK):
+        block_stop = min(block + VOXEL_BLOCK, stop)
+        count = _clusters_near_box(centroids, block, block_stop, centre_x, centre_y, centre_z,
+                                   window_squared, near)
+        for j in range(count):
+            near_x[j] = centre_x[near[j]]
+            near_y[j] = centre_y[near[j]]
+            near_z[j] = centre_z[near[j]]
+        for v in range(block, block_stop):
+            x0, x1, x2 = centroids[v, 0], centroids[v, 1], centroids[v, 2]
+            for j in range(count):
+                d0 = x0 - near_x[j]
+                d1 = x1 - near_y[j]
+                d2 = x2 - near_z[j]
+                spatial[j] = d0 * d0 + d1 * d1 + d2 * d2
+            own = labels[v]
+            own_distance = np.inf
+            in_own_window = False
+            own_slot = np.searchsorted(live, own) if own >= 0 else live.shape[0]
+            own_near = np.searchsorted(near[:count], own_slot)
+            if (own_slot < live.shape[0] and live[own_slot] == own and own_near < count
+                    and near[own_near] == own_slot and spatial[own_near] <= window_squared):
+                chi2 = _chi2_below(histograms, means, v, own, spatial[own_near], np.inf,
+                                   spatial_scale, fpfh_scale, fpfh_importance)
+                own_distance = (spatial[own_near] / spatial_scale
+                                + fpfh_importance * chi2 / fpfh_scale)
+                in_own_window = True
+                if not found_own or spatial[own_near] > next_spatial:
+                    next_spatial = spatial[own_near]
+                if not found_own or chi2 > next_fpfh:
+                    next_fpfh = chi2
+                found_own = True
+            bound = best[v]
+            if in_own_window:
                 bound = min(bound, np.nextafter(own_distance, np.inf))
-            chi2 = _chi2_below(histograms, means, v, c, spatial[m], bound, spatial_scale,
-                               fpfh_scale, fpfh_importance)
-            distance = spatial[m] / spatial_scale + fpfh_importance * chi2 / fpfh_scale
-            if distance < candidate_distance and distance < bound:
-                candidate_distance = distance
-                candidate = c
-        if candidate >= 0 and candidate_distance < best[v]:
-            labels[v] = candidate
-            best[v] = candidate_distance
+            limit = bound * spatial_scale * (1.0 + 1e-9)
+            if not limit >= 1e-290:  # underflow (or nan): no shortcut
+                limit = np.inf
+            limit = min(limit, window_squared)
+            candidate = -1
+            candidate_distance = np.inf
+            for j in range(count):
+                if not spatial[j] <= limit and j != own_near:
+                    continue
+                if not spatial[j] <= window_squared:
+                    continue
+                c = live[near[j]]
+                if c == own:
+                    if own_distance < candidate_distance:
+                        candidate_distance = own_distance
+                        candidate = c
+                    continue
+                # a lower label than the own cluster's wins a tie with it, a higher one after
+                bound = min(candidate_distance, best[v])
+                if c < own and in_own_window:
+                    bound = min(bound, np.nextafter(own_distance, np.inf))
+                chi2 = _chi2_below(histograms, means, v, c, spatial[j], bound, spatial_scale,
+                                   fpfh_scale, fpfh_importance)
+                distance = spatial[j] / spatial_scale + fpfh_importance * chi2 / fpfh_scale
+                if distance < candidate_distance and distance < bound:
+                    candidate_distance = distance
+                    candidate = c
+            if candidate >= 0 and candidate_distance < best[v]:
+                labels[v] = candidate
+                best[v] = candidate_distance
     return found_own, next_spatial, next_fpfh
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
+def _clusters_near_box(centroids, start, stop, centre_x, centre_y, centre_z, window_squared,
+                       near):  # pragma: no cover - compiled
+    """Write into ``near`` (increasing) the slots of the centres whose squared distance to the
+    bounding box of ``centroids[start:stop]`` is at most ``window_squared``; return their
+    number. The squared distance of any voxel of the box to a centre is at least the box's,
+    in floating point too (each rounded step is monotone): the others are in no window."""
+    low = np.empty(3)
+    high = np.empty(3)
+    for a in range(3):
+        low[a] = centroids[start, a]
+        high[a] = centroids[start, a]
+    for v in range(start + 1, stop):
+        for a in range(3):
+            low[a] = min(low[a], centroids[v, a])
+            high[a] = max(high[a], centroids[v, a])
+    count = 0
+    for m in range(centre_x.shape[0]):
+        g0 = _gap(low[0], high[0], centre_x[m])
+        g1 = _gap(low[1], high[1], centre_y[m])
+        g2 = _gap(low[2], high[2], centre_z[m])
+        near[count] = m
+        count += g0 * g0 + g1 * g1 + g2 * g2 <= window_squared
+    return count
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _gap(low, high, centre):  # pragma: no cover - compiled
+    """``x - centre`` of the ``x`` in ``[low, high]`` nearest ``centre`` (0 inside)."""
+    if centre < low:
+        return low - centre
+    if centre > high:
+        return high - centre
+    return 0.0
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _chi2_below(histograms, means, v, c, spatial, bound, spatial_scale, fpfh_scale,
                 fpfh_importance):  # pragma: no cover - compiled
     """Chi-square of voxel ``v`` to cluster ``c``, summed in bin order; the partial sum as
