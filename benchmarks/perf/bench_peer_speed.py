@@ -45,14 +45,16 @@ OVER_TARGET: dict[str, str] = {
           "addition, the smallest by a counting threshold, not a partition: 4x faster, map "
           "bit-identical), but its two FPFH scales (normals, knn, pair features, SPFH: "
           "0.88 s of LS's 1.40 s on mesh 336 in one busy run, SCS 0.41 s) alone are ~2x SCS",
-    "cs": "not reached: 1.7-2.9x SCS over three runs at load 5-10 on 2 cores (last run: "
-          "336 fresh 2.9x, shared 2.4x; 394 fresh 1.7x, shared 2.2x), from 3.3x; CPU time on "
-          "mesh 336 0.49-0.62 s against SCS's 0.23-0.26 s. FPFH, k-means pass, adjacency, "
-          "density and assignment are kernels now, and what is left is spread out: 18 "
-          "k-means passes over 7,595 voxels x 80 clusters (0.055 s CPU), point-to-cluster "
-          "chi-square over ~30 clusters a point (0.05 s), two k-d tree knn queries (k = 5 for "
-          "the PCA, 6 for orientation and FPFH: one query would change tie order), the "
-          "orientation; fewer passes or clusters would change the map",
+    "cs": "not reached: in one run at load 6-8 on 2 cores, 336 fresh 2.1x, shared 2.4x; 394 "
+          "fresh 1.9x, shared 1.7x (2.6/2.4/1.9/1.9x on a quiet machine before the k-means "
+          "block test and the vectorised assignment exponents). Its FPFH (density, knn "
+          "k = 5 for the PCA and 6 for orientation and FPFH, PCA, orientation, pair "
+          "features) is 53 % of CS's wall time on mesh 336 (pyinstrument, 5 runs), about "
+          "SCS's whole time; one knn query for both would change the map (k = 5 is not the "
+          "first columns of k = 6 on 13 of 21 SHREC meshes checked: tie order). The rest: "
+          "k-means 18 passes over 7,595 voxels (15 %), connectivity knn (7 %), cluster "
+          "adjacency ball scan (8 %), assignment exponents (~3 %); fewer passes or clusters "
+          "would change the map",
 }
 """Method -> why it misses :data:`TARGET` (measured, see the module docstring)."""
 
