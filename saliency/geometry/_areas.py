@@ -7,6 +7,7 @@ area), surface sampling and the synthetic generator all call these.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -26,10 +27,34 @@ def triangle_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     -------
     (F,) float64 array, in squared vertex units.
     """
-    corners = np.asarray(vertices, dtype=np.float64)[np.asarray(faces, dtype=np.int64)]
-    return 0.5 * np.linalg.norm(
-        np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1
-    )
+    vertices = np.ascontiguousarray(vertices, dtype=np.float64)
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    if faces.ndim != 2 or faces.shape[1] != 3:
+        raise ValueError(f"faces: expected an (F, 3) array, got shape {faces.shape}")
+    if faces.size and not (-len(vertices) <= faces.min() and faces.max() < len(vertices)):
+        raise ValueError(f"faces: indices must lie in [-{len(vertices)}, {len(vertices)}), "
+                         f"got {faces.min()}..{faces.max()}")
+    return _triangle_areas(vertices, faces)
+
+
+@numba.njit(cache=True, nogil=True)
+def _triangle_areas(vertices, faces):  # pragma: no cover - compiled
+    """``0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)`` of the corners, bit for bit
+    (numpy's cross-product terms, the squares summed left to right), without temporaries."""
+    out = np.empty(faces.shape[0])
+    for f in range(faces.shape[0]):
+        a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
+        u0 = vertices[b, 0] - vertices[a, 0]
+        u1 = vertices[b, 1] - vertices[a, 1]
+        u2 = vertices[b, 2] - vertices[a, 2]
+        v0 = vertices[c, 0] - vertices[a, 0]
+        v1 = vertices[c, 1] - vertices[a, 1]
+        v2 = vertices[c, 2] - vertices[a, 2]
+        c0 = u1 * v2 - u2 * v1
+        c1 = u2 * v0 - u0 * v2
+        c2 = u0 * v1 - u1 * v0
+        out[f] = 0.5 * np.sqrt((c0 * c0 + c1 * c1) + c2 * c2)
+    return out
 
 
 def vertex_areas(faces: np.ndarray, areas: np.ndarray, n_vertices: int) -> np.ndarray:
