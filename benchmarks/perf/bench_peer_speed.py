@@ -45,9 +45,10 @@ OVER_TARGET: dict[str, str] = {
           "addition, the smallest by a counting threshold, not a partition: 4x faster, map "
           "bit-identical), but its two FPFH scales (normals, knn, pair features, SPFH: "
           "0.88 s of LS's 1.40 s on mesh 336 in one busy run, SCS 0.41 s) alone are ~2x SCS",
-    "cs": "not reached: in one run at load 6-8 on 2 cores, 336 fresh 2.1x, shared 2.4x; 394 "
-          "fresh 1.9x, shared 1.7x (2.6/2.4/1.9/1.9x on a quiet machine before the k-means "
-          "block test and the vectorised assignment exponents). Its FPFH (density, knn "
+    "cs": "not reached on mesh 336: in one run on a nearly quiet machine (SCS 0.168 s), 336 "
+          "fresh 2.1x (0.361 s), shared 2.2x; 394 fresh 1.7x, shared 1.6x (2.6/2.4/1.9/1.9x "
+          "before the k-means block test, the vectorised assignment exponents and the "
+          "one-pass triangle areas). Its FPFH (density, knn "
           "k = 5 for the PCA and 6 for orientation and FPFH, PCA, orientation, pair "
           "features) is 53 % of CS's wall time on mesh 336 (pyinstrument, 5 runs), about "
           "SCS's whole time; one knn query for both would change the map (k = 5 is not the "
