@@ -44,7 +44,7 @@ PLOT_FILES = {"formats": ("png", "svg"), "dpi": 150, "tight": True}
 """How every plot is saved (:func:`~benchmarks.figures.files.save_figure` options)."""
 
 
-def _subplots(*args, **kwargs):
+def subplots(*args, **kwargs):
     """``matplotlib.pyplot.subplots``, with pyplot imported on first use **[choice]**: it
     costs about half a second, which a report whose figures are all current
     (:mod:`benchmarks.reporting.figure_cache`) does not pay."""
@@ -70,7 +70,7 @@ def plot_metric_bars(summary: pd.DataFrame, stem: str | Path,
     methods = list(summary.index)
     columns = min(len(metrics), MAX_PANELS_PER_ROW)
     rows = -(-len(metrics) // columns)
-    figure, axes = _subplots(rows, columns, figsize=(max(4, 1 + 0.7 * len(methods))
+    figure, axes = subplots(rows, columns, figsize=(max(4, 1 + 0.7 * len(methods))
                                                         * columns, 3.6 * rows), squeeze=False)
     for ax in axes.ravel()[len(metrics):]:
         ax.set_visible(False)
@@ -97,7 +97,7 @@ def plot_auc_per_class(table: Table1, stem: str | Path, title: str = "") -> list
     methods = list(stats.columns.get_level_values(0).unique())
     classes = list(stats.index)
     width = 0.8 / max(len(methods), 1)
-    figure, ax = _subplots(figsize=(max(6, 0.6 * len(classes) * max(1, len(methods) / 3)), 4))
+    figure, ax = subplots(figsize=(max(6, 0.6 * len(classes) * max(1, len(methods) / 3)), 4))
     x = np.arange(len(classes))
     for i, method in enumerate(methods):
         ax.bar(x + (i - (len(methods) - 1) / 2) * width, stats[(method, "mean")],
@@ -126,7 +126,7 @@ def plot_sweep(sweep: pd.DataFrame, stem: str | Path, metric: str = "auc",
     sweep : DataFrame
         :func:`benchmarks.reporting.tables.sweep_scores`.
     """
-    figure, ax = _subplots(figsize=(5.5, 3.8))
+    figure, ax = subplots(figsize=(5.5, 3.8))
     for i, (value, group) in enumerate(sweep.groupby(column, sort=False)):
         group = group.sort_values(row)
         ax.errorbar(group[row], group["mean"], yerr=np.nan_to_num(group["se"].to_numpy(float)),
@@ -153,7 +153,7 @@ def plot_fusion(sweeps: dict[str, pd.DataFrame], stem: str | Path, at: float,
     at : float
         The λ to compare at (the sweep value closest to it is used).
     """
-    figure, axes = _subplots(1, len(sweeps), figsize=(3.6 * len(sweeps), 3.6), squeeze=False)
+    figure, axes = subplots(1, len(sweeps), figsize=(3.6 * len(sweeps), 3.6), squeeze=False)
     for ax, (metric, sweep) in zip(axes[0], sweeps.items(), strict=True):
         values = np.asarray(sorted(sweep[row].unique()), dtype=float)
         chosen = values[np.argmin(np.abs(values - at))]
@@ -203,7 +203,7 @@ def plot_history(history: pd.DataFrame, stem: str | Path, metric: str = "auc",
     labels = [f"{v}@{str(c)[:7]}\n{str(d)[:10]}" for v, c, d in
               zip(runs["version"], runs["commit"], runs["date"], strict=True)]
     position = {key: i for i, key in enumerate(zip(runs["date"], runs["run"], strict=True))}
-    figure, ax = _subplots(figsize=(max(5, 0.8 * len(runs)), 3.8))
+    figure, ax = subplots(figsize=(max(5, 0.8 * len(runs)), 3.8))
     for i, (method, group) in enumerate(lines.groupby("method", sort=False)):
         x = [position[key] for key in zip(group["date"], group["run"], strict=True)]
         ax.plot(x, group[metric], color=colour(i), marker=MARKERS[i % len(MARKERS)],

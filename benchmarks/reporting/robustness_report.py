@@ -23,7 +23,7 @@ from benchmarks.figures.files import save_figure
 from benchmarks.figures.qualitative import QUALITATIVE_PANEL
 from benchmarks.figures.render import Panel, best_view, figure_size, render_grid
 from benchmarks.reporting import published
-from benchmarks.reporting.plots import MARKERS, METRIC_NAMES, PLOT_FILES, colour, plt
+from benchmarks.reporting.plots import MARKERS, METRIC_NAMES, PLOT_FILES, colour, subplots
 from benchmarks.reporting.tables import markdown_table, standard_error, write_table
 from benchmarks.runs.robustness import CLEAN_LEVEL, level_folder, read_robustness
 from benchmarks.runs.runner import OK, load_run
@@ -124,7 +124,7 @@ def plot_axis(results: pd.DataFrame, axis: str, stem: str | Path, title: str = "
     measures = [m for m in MEASURES
                 if not results[(results["axis"] == axis) & (results["metric"] == m)
                                & (results["status"] == OK)].empty]
-    figure, axes = plt.subplots(1, len(measures), figsize=(3.4 * len(measures), 3.4),
+    figure, axes = subplots(1, len(measures), figsize=(3.4 * len(measures), 3.4),
                                 squeeze=False)
     methods = list(dict.fromkeys(results["method"]))
     for ax, measure in zip(axes[0], measures, strict=True):
