@@ -18,7 +18,8 @@ Measured figures are in the README ("Peak memory at 10^6 points"). Tao, Liu
 and Wu scale with the square of the cloud (balls of a fixed fraction of R):
 Tao took 1,697 s at 10^6 points (1.30 GiB) and Wu 2,591 s (1.07 GiB) under a
 load of 6-10, within :data:`TIMEOUT_SECONDS` but not by much; Liu (Tao's
-pipeline without the area estimate) was not run at 10^6.
+pipeline without the area estimate) 417 s (1.16 GiB) on a quieter machine, after
+the threaded ball scans and the one-copy Zernike balls.
 
 Run with::
 
