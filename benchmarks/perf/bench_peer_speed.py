@@ -53,17 +53,6 @@ OVER_TARGET: dict[str, str] = {
           "scales on 336 (density 0.04 s, one k-nearest query for the PCA, orientation and "
           "FPFH 0.035, PCA 0.01, orientation 0.015, SPFH 0.011, weighting 0.025 s CPU) are "
           "now ~SCS's time alone",
-    "cs": "not reached on mesh 336: in one run on a nearly quiet machine (SCS 0.168 s), 336 "
-          "fresh 2.1x (0.361 s), shared 2.2x; 394 fresh 1.7x, shared 1.6x (2.6/2.4/1.9/1.9x "
-          "before the k-means block test, the vectorised assignment exponents and the "
-          "one-pass triangle areas). Its FPFH (density, knn "
-          "k = 5 for the PCA and 6 for orientation and FPFH, PCA, orientation, pair "
-          "features) is 53 % of CS's wall time on mesh 336 (pyinstrument, 5 runs), about "
-          "SCS's whole time; one knn query for both would change the map (k = 5 is not the "
-          "first columns of k = 6 on 13 of 21 SHREC meshes checked: tie order). The rest: "
-          "k-means 18 passes over 7,595 voxels (15 %), connectivity knn (7 %), cluster "
-          "adjacency ball scan (8 %), assignment exponents (~3 %); fewer passes or clusters "
-          "would change the map",
 }
 """Method -> why it misses :data:`TARGET` (measured, see the module docstring)."""
 
