@@ -53,6 +53,16 @@ OVER_TARGET: dict[str, str] = {
           "scales on 336 (density 0.04 s, one k-nearest query for the PCA, orientation and "
           "FPFH 0.035, PCA 0.01, orientation 0.015, SPFH 0.011, weighting 0.025 s CPU) are "
           "now ~SCS's time alone",
+    "cs": "at the bound, not reliably under it: three runs of this file on the final merge "
+          "on a quiet machine gave 336 fresh 1.9x, 2.0x, 2.1x and shared 1.8x, 1.9x, 2.1x; "
+          "394 fresh 1.7x, 1.5x, 1.5x and shared 1.7x, 1.6x, 1.6x (2.6/2.4/1.9/1.9x before "
+          "the vectorised assignment exponents, the k-means block test, the one-pass "
+          "triangle areas and LS's one k-nearest query for PCA, orientation and FPFH). Its "
+          "FPFH (density, k-nearest lists, PCA, orientation, pair features) is about half of "
+          "CS's time on mesh 336 (pyinstrument, 5 runs), about SCS's whole time; the rest: "
+          "k-means 18 passes over 7,595 voxels (15 %), connectivity k-d tree query (7 %), "
+          "cluster adjacency ball scan (8 %), assignment exponents (~3 %); fewer passes or "
+          "clusters would change the map",
 }
 """Method -> why it misses :data:`TARGET` (measured, see the module docstring)."""
 
