@@ -11,6 +11,8 @@ import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
+from saliency.geometry._row_blocks import kernel_threads
+
 AREA_NEIGHBOURS = 16
 """Neighbours per point used to estimate the sampling density of a point cloud."""
 
@@ -95,7 +97,8 @@ def estimated_point_areas(points: np.ndarray, tree: cKDTree | None = None) -> np
     """
     k = min(AREA_NEIGHBOURS, len(points) - 1)
     tree = cKDTree(points) if tree is None else tree
-    distances, _ = tree.query(points, k=k + 1)
+    # queries split over threads: each point's neighbours, ties included, are the same
+    distances, _ = tree.query(points, k=k + 1, workers=kernel_threads())
     squared = distances[:, 1:] ** 2
     rank = np.arange(1, k + 1)
     spread = np.sum(squared**2, axis=1)
