@@ -29,13 +29,15 @@ from pathlib import Path
 KEEP = 16
 
 
-def sources_hash(package: Path) -> str:
-    """Short SHA-256 (12 hex digits) of the relative paths and bytes of every ``*.py`` under
-    ``package``: :func:`benchmarks.runs.cache.code_version` of it."""
+def sources_hash(package: Path, pattern: str = "*.py") -> str:
+    """Short SHA-256 (12 hex digits) of the relative paths and bytes of every file matching
+    ``pattern`` under ``package`` (``__pycache__`` aside): with ``*.py``,
+    :func:`benchmarks.runs.cache.code_version` of it."""
     digest = hashlib.sha256()
-    for source in sorted(package.rglob("*.py")):
-        digest.update(source.relative_to(package).as_posix().encode())
-        digest.update(source.read_bytes())
+    for source in sorted(package.rglob(pattern)):
+        if source.is_file() and "__pycache__" not in source.parts:
+            digest.update(source.relative_to(package).as_posix().encode())
+            digest.update(source.read_bytes())
     return digest.hexdigest()[:12]
 
 

@@ -45,6 +45,7 @@ import pandas as pd
 from benchmarks.runs.manifest import read_manifest
 from datasets.io import atomic_write, write_json
 from datasets.io.storage import cache_home
+from saliency._kernel_cache import sources_hash
 
 PlotFunction = Callable[..., list[Path]]
 
@@ -127,10 +128,7 @@ def _run_code_digest() -> str:
     root = Path(__file__).resolve().parents[2]
     digest = hashlib.sha256()
     for package in RUN_CODE_PACKAGES:
-        for path in sorted((root / package).rglob("*")):
-            if path.is_file() and "__pycache__" not in path.parts:
-                digest.update(path.relative_to(root).as_posix().encode())
-                digest.update(hashlib.sha256(path.read_bytes()).digest())
+        digest.update(f"{package}={sources_hash(root / package, '*')}".encode())
     for name in RUN_LIBRARIES:
         module = sys.modules.get(name) or importlib.import_module(name)
         digest.update(f"{name}={module.__version__}".encode())
