@@ -6,17 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from datasets.io.storage import shared_data_home
-
-REPO = Path(__file__).resolve().parents[1]
-
-
-def shared_data_dir() -> Path | None:
-    """Folder that ``../shared/data/unpack.sh`` unpacked into, or None."""
-    folder = shared_data_home()
-    if (folder / "shrec07-psb" / "Meshes").is_dir() and (folder / "tasse2016").is_dir():
-        return folder
-    return None
+from tests.support.shared_data import shared_data_dir
 
 
 @pytest.fixture(scope="session")
@@ -28,3 +18,12 @@ def shared_data() -> Path:
             "a user's machine has no ../shared"
         )
     return folder
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Every test that takes ``shared_data`` is a ``realdata`` test, wherever it lives, so
+    that ``-m realdata`` (or ``-m "not realdata"``) selects all of them."""
+    for item in items:
+        if "shared_data" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.realdata)

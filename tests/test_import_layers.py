@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
+from tests.support.paths import REPO
+
 METHOD_MODULES = ("saliency.registry", "saliency.base", "saliency.scs", "saliency.peers")
 ROOMS = ("runs", "figures", "reporting", "studies", "cli")
 """``benchmarks/`` rooms, lowest first: a room imports only rooms before it."""

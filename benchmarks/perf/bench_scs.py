@@ -78,7 +78,7 @@ def test_scs_default_vs_spams_mesh_336(benchmark, mesh_336):
     print(f"\nSCS mesh 336: default {default_seconds:.3f} s, SPAMS {spams_seconds:.3f} s, "
           f"ratio {ratio:.1f}x")
     # (the maps agree to r > 0.9999 on the first build; with unit atoms SPAMS stops short on
-    # a few problems: tests/test_scs.py::test_real_mesh_all_solvers_agree)
+    # a few problems: tests/saliency/scs/test_estimator.py::test_real_mesh_all_solvers_agree)
     assert spams_map.shape == (15_505,)
     assert ratio >= 10
 

@@ -1,0 +1,219 @@
+"""The contract of every registered method, after scikit-learn's ``parametrize_with_checks``.
+
+Each check runs over ``saliency.METHODS``, so a method registered later is
+checked without a line here. Mesh methods (``needs_faces``, and the mesh
+methods with a point-cloud variant, ``cloud_variant``) get a spiky icosphere
+mesh, the others the bare cloud of its vertices; its six conical
+spikes are salient features, so a constant map is a failure.
+
+Checks: shape, range [0, 1] and finite values; a map with real spread;
+determinism; permutation; translation with uniform scale; rotation; bad
+input; parameter declarations, values and their text round trip.
+
+Documented exceptions (what a method cannot keep, and why) are the tables
+below; a method not in a table keeps the check exactly (to round-off).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+from sklearn.metrics import roc_auc_score
+
+from saliency import METHODS, make_method
+from saliency.params import format_value
+from tests.support.shapes import spiky_mesh, spiky_sphere
+
+NAMES = sorted(METHODS)
+
+FAST_PARAMS = {"ss": {"max_vertices": 600}, "ls": {"n_reference": 512}}
+"""Cheaper settings for slow methods (every other method runs with its defaults)."""
+
+EXACT = 1e-9
+"""Tolerance of the checks a method keeps exactly (maps agree to round-off)."""
+
+PERMUTATION_EXCEPTIONS = {
+    # the map is drawn by index: the permuted cloud gets the same values, not permuted ones
+    "rs": "same map",
+    # the seeded reference sample picks point indices, so a permutation picks other points
+    "ls": 0.9,
+}
+"""Method -> what holds instead of exact equivariance (a minimum Pearson r, or "same map")."""
+
+SIMILARITY_TOLERANCE = {
+    # the icosphere has vertex pairs exactly 2σ apart: rounding moves a few in or out of
+    # the truncated Gaussian (max difference 4e-4 measured)
+    "lee": 5e-3,
+}
+"""Method -> absolute tolerance under translation with uniform scale (default :data:`EXACT`)."""
+
+ROTATION_CORRELATION = {
+    "cs": 0.98,  # axis-aligned voxel and seed grids of the supervoxels (r 0.995 measured)
+    "lee": 0.98,  # ε is a fraction of the axis-aligned bounding-box diagonal (r 0.999)
+    "pw": 0.85,  # Cholesky factors of Q C Qᵀ are not those of C (r 0.90-0.96 measured)
+    "ss": 0.7,  # axis-aligned clustering grid of the simplification (r 0.77 measured)
+    # per-axis min-max scaling of the normal channels and the L1 residual (SCS's Notes):
+    # r from -0.38 to 0.81 over three random rotations of this shape; nothing to assert
+    "scs": None,
+}
+"""Method -> minimum Pearson r of the map of a rotated shape (None: not invariant, skipped)."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """A method, the shape it is checked on, and its map there."""
+
+    name: str
+    params: dict
+    points: np.ndarray
+    faces: np.ndarray | None
+    height: np.ndarray
+    map: np.ndarray
+
+    def compute(self, points: np.ndarray, faces: np.ndarray | None = None) -> np.ndarray:
+        return make_method(self.name, **self.params).compute(points, faces)
+
+
+@pytest.fixture(scope="module")
+def shape() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The spiky icosphere (2562 vertices), jittered radially so that no distance ties."""
+    vertices, faces, height = spiky_mesh(subdivisions=4)
+    jitter = 1 + 1e-3 * np.random.default_rng(0).standard_normal(len(vertices))
+    return vertices * jitter[:, None], faces, height
+
+
+@pytest.fixture(scope="module", params=NAMES)
+def case(request, shape) -> Case:
+    name = request.param
+    params = FAST_PARAMS.get(name, {})
+    vertices, faces, height = shape
+    mesh_method = METHODS[name].needs_faces or METHODS[name].cloud_variant
+    faces = faces if mesh_method else None
+    saliency = make_method(name, **params).compute(vertices, faces)
+    return Case(name, params, vertices, faces, height, saliency)
+
+
+def test_shape_range_and_finite_values(case):
+    assert case.map.shape == (len(case.points),) and case.map.dtype == np.float64
+    assert np.isfinite(case.map).all()
+    assert case.map.min() >= 0.0 and case.map.max() <= 1.0
+
+
+def test_the_map_has_real_spread(case):
+    """A constant or all-zero map of a shape with six spikes is a failure, not a result."""
+    if getattr(METHODS[case.name], "constant_by_design", False):
+        assert np.ptp(case.map) == 0.0  # the uniform baseline: constant is its whole point
+        return
+    assert case.map.max() - case.map.min() > 0.5
+    assert case.map.std() > 0.05
+    assert len(np.unique(case.map)) > len(case.map) // 10
+
+
+def test_same_input_same_map(case):
+    np.testing.assert_array_equal(case.compute(case.points, case.faces), case.map)
+
+
+def test_permuting_the_input_permutes_the_map(case):
+    order = np.random.default_rng(1).permutation(len(case.points))
+    inverse = np.argsort(order)
+    faces = None if case.faces is None else inverse[case.faces]
+    permuted = case.compute(case.points[order], faces)
+    expected = PERMUTATION_EXCEPTIONS.get(case.name)
+    if expected == "same map":
+        np.testing.assert_array_equal(permuted, case.map)
+    elif expected is not None:
+        assert np.corrcoef(permuted, case.map[order])[0, 1] > expected
+    else:
+        np.testing.assert_allclose(permuted, case.map[order], atol=EXACT)
+
+
+def test_invariant_to_translation_and_uniform_scale(case):
+    moved = case.compute(7.5 * case.points + [3.0, -40.0, 2.0], case.faces)
+    np.testing.assert_allclose(moved, case.map, atol=SIMILARITY_TOLERANCE.get(case.name, EXACT))
+
+
+def test_invariant_to_rotation(case):
+    minimum = ROTATION_CORRELATION.get(case.name, "exact")
+    if minimum is None:
+        pytest.skip(f"{case.name} is not rotation invariant (see ROTATION_CORRELATION)")
+    rotation = Rotation.from_euler("zyx", [0.4, 1.2, -0.7]).as_matrix()
+    rotated = case.compute(case.points @ rotation.T, case.faces)
+    if minimum == "exact":
+        np.testing.assert_allclose(rotated, case.map, atol=EXACT)
+    else:
+        assert np.corrcoef(rotated, case.map)[0, 1] > minimum
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_bad_input_is_a_clear_error(name, shape):
+    vertices, faces, _ = shape
+    method = make_method(name, **FAST_PARAMS.get(name, {}))
+    mesh_faces = faces if method.needs_faces else None
+    nan = vertices.copy()
+    nan[7, 1] = np.nan
+    cases = [
+        (np.zeros((0, 3)), None, "empty|fewer than"),
+        (nan, mesh_faces, "NaN"),
+        (vertices[:, :2], None, "N x 3"),
+        (vertices[: method.min_points - 1], None, "fewer than|empty"),
+        (vertices, faces + len(vertices), "faces"),
+    ]
+    if method.needs_faces:
+        cases.append((vertices, None, "needs a triangle mesh"))
+    for points, given_faces, message in cases:
+        with pytest.raises(ValueError, match=message):
+            method.compute(points, given_faces)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_every_parameter_is_declared_and_its_default_allowed(name):
+    cls = METHODS[name]
+    assert list(cls._parameter_constraints) == cls.param_names()
+    cls.check_params(cls().get_params())
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_parameters_round_trip_in_python_and_in_text(name):
+    params = make_method(name).get_params()
+    assert make_method(name, **params).get_params() == params
+    texts = {key: format_value(value) for key, value in params.items()}
+    assert METHODS[name].parse_params(texts) == params
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_a_bad_parameter_is_an_error_naming_method_and_parameter(name, shape):
+    with pytest.raises(ValueError, match=rf"unknown parameter.*not_a_parameter.*'{name}'"):
+        make_method(name, not_a_parameter=1)
+    for param in METHODS[name].param_names():
+        message = rf"method '{name}': parameter '{param}' must be"
+        with pytest.raises(ValueError, match=message):
+            make_method(name, **{param: object()})
+        with pytest.raises(ValueError, match=message):
+            make_method(name).set_params(**{param: object()})
+        with pytest.raises(ValueError, match=message):
+            METHODS[name].parse_params({param: "not-a-value"})
+        # a value set on the attribute is checked when the map is computed
+        method = make_method(name)
+        setattr(method, param, object())
+        with pytest.raises(ValueError, match=message):
+            method.compute(*shape[:2])
+
+
+CLOUD_VARIANT_AUC = {
+    "tao": 0.95, "liu": 0.95, "wu": 0.85,
+    # spin images of PCA normals on a 3000-point cloud: AUC 0.78 measured (0.95+ on the mesh)
+    "leifman": 0.75,
+}
+"""Method -> least AUC of its point-cloud variant on a bare spiky cloud (default 0.9)."""
+
+
+@pytest.mark.parametrize("name", [name for name in NAMES if METHODS[name].cloud_variant])
+def test_the_point_cloud_variant_finds_the_spikes(name):
+    """A mesh method's k-nearest-graph variant: in [0, 1], the spike tips salient."""
+    points, height = spiky_sphere(3000)
+    saliency = make_method(name, **FAST_PARAMS.get(name, {})).compute(points)
+    assert saliency.min() == 0.0 and saliency.max() == 1.0
+    assert roc_auc_score(height > 0.2, saliency) > CLOUD_VARIANT_AUC.get(name, 0.9)

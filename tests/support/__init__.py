@@ -1,0 +1,1 @@
+"""Helpers shared by the tests: shapes, dataset layouts, fixtures, saved maps."""
