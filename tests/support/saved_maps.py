@@ -88,7 +88,7 @@ _BEFORE_PEER_SPEED_UP = SavedSet(ONE_PER_CLASS, "commit 6c36f7a (tests/peer_maps
                                                 "before the issue-22 speed-up")
 _BEFORE_MESH_SPEED_UP = SavedSet(FIRST_EVEN, "commit 08a6cbb (tests/peer_map_fixture.py), "
                                              "before the issue-22 speed-up")
-_BEFORE_SEED_SPEED_UP = SavedSet(ONE_PER_CLASS, "commit 540fb42 (tests/support/saved_maps.py), "
+_BEFORE_SEED_SPEED_UP = SavedSet(ONE_PER_CLASS, "commit 540fb42 (tests/saved_maps.py), "
                                                 "before the issue-22 speed-up")
 SAVED: dict[str, SavedSet] = {
     "cs": _BEFORE_PEER_SPEED_UP, "ls": _BEFORE_PEER_SPEED_UP,
