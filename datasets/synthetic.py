@@ -51,6 +51,11 @@ The ground-truth map is built from the participants' selections with
 :func:`metrics.saliency_from_points` (the same map-from-points the human
 baseline uses), so HS works on this dataset as on the real one.
 
+The default (seed 0, 24 participants) is not generated on the user's machine:
+it is read from the file shipped in the package (:mod:`datasets.synthetic_release`),
+so that its bytes, its checksum and every score on it are the same on every
+CPU and library version. Other seeds are generated here, equal to round-off.
+
 The salient vertices are available for *tests* through
 :meth:`SyntheticDataset.salient_vertices`; they are not part of a
 :class:`~datasets.model.Model`, so a method never sees them.
@@ -75,6 +80,12 @@ from scipy.spatial.transform import Rotation
 from datasets.io import atomic_write
 from datasets.io.storage import data_home
 from datasets.model import Dataset, Model
+from datasets.synthetic_release import (
+    RELEASE_PARTICIPANTS,
+    RELEASE_SEED,
+    RELEASE_VERSION,
+    read_release,
+)
 from metrics.ground_truth import saliency_from_points
 from saliency.geometry import triangle_areas, vertex_areas
 
@@ -309,7 +320,9 @@ def _shape(seed: int, class_name: str, index: int) -> SyntheticShape:
     return _place(GENERATORS[class_name](index, rng), rng)
 
 
-def _generate_now(seed: int, class_name: str, index: int, n_participants: int) -> _GeneratedModel:
+def generate_model(seed: int, class_name: str, index: int, n_participants: int
+                   ) -> _GeneratedModel:
+    """Generate one model on this machine (no file read or written)."""
     shape = _shape(seed, class_name, index)
     rng = np.random.default_rng(_streams(seed, class_name, index)[1])
     participants = simulate_participants(shape, n_participants, rng)
@@ -359,20 +372,25 @@ def _load_generated(path: Path) -> _GeneratedModel:
 
 @functools.lru_cache(maxsize=256)
 def _generate(seed: int, class_name: str, index: int, n_participants: int) -> _GeneratedModel:
-    """One model, generated once per machine and code (deterministic in its arguments).
+    """One model: the default's from the shipped file (:mod:`datasets.synthetic_release`, the
+    same bytes on every machine), any other generated once per machine and code.
 
-    Kept in :func:`generated_path` **[choice]**: the participants' geodesic
+    A generated one is kept in :func:`generated_path` **[choice]**: the participants' geodesic
     ground truth costs more than reading it back, in every process that loads
     the model (a run's parent and each of its workers, every rerun); a file
     that cannot be read is generated again and replaced. Kept per process too.
     """
+    if (seed, n_participants) == (RELEASE_SEED, RELEASE_PARTICIPANTS):
+        shipped = read_release()[f"{class_name}_{index + 1}"]
+        return _GeneratedModel(SyntheticShape(shipped.vertices, shipped.faces, shipped.salient),
+                               shipped.participants, shipped.ground_truth)
     path = generated_path(seed, class_name, index, n_participants)
     if path.is_file():
         try:
             return _load_generated(path)
         except (OSError, ValueError, KeyError, zipfile.BadZipFile):
             pass
-    model = _generate_now(seed, class_name, index, n_participants)
+    model = generate_model(seed, class_name, index, n_participants)
     try:
         _save_generated(path, model)
     except OSError:  # a read-only cache: generate every time
@@ -447,14 +465,16 @@ class SyntheticDataset(Dataset):
         -------
         (S,) int64 array of vertex indices.
         """
-        class_name, index = self._parse(model_id)
-        return _shape(self.seed, class_name, index).salient.copy()
+        return self._generated(model_id).shape.salient.copy()
 
     def describe(self) -> str:
         return (
             f"synthetic (seed {self.seed}): {len(self.ids)} generated models, "
             f"{len(self.classes)} classes x {MODELS_PER_CLASS} ({', '.join(self.classes)}), "
             f"{self.n_participants} simulated participants each, ground truth from their points"
+            + (f"; shipped release v{RELEASE_VERSION}"
+               if (self.seed, self.n_participants) == (RELEASE_SEED, RELEASE_PARTICIPANTS)
+               else "; generated on this machine")
         )
 
 

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from benchmarks.cli.options import BASELINES, HISTORY, RUNS_DIR, resolve_run
+from benchmarks.reporting.compare import CROSS_MACHINE_TOLERANCE, DEFAULT_TOLERANCE
 
 
 def cmd_table1(args: argparse.Namespace) -> int:
@@ -52,9 +53,19 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from benchmarks.runs.runner import load_run
 
     run = load_run(resolve_run(args.run, args.runs_dir))
-    comparison = compare_run(run, read_baseline(args.baseline), args.tolerance, args.subset)
+    comparison = compare_run(run, read_baseline(args.baseline), args.tolerance, args.subset,
+                             cross_machine_tolerance=args.cross_machine_tolerance)
     print(comparison.table.to_string(index=False, float_format=lambda v: f"{v:+.4f}"
                                      if abs(v) < 0.1 else f"{v:.4f}"))
+    if comparison.machine_differences:
+        print("compare: the run and the baseline come from different machines (compared all "
+              "the same; round-off up to the cross-machine tolerance "
+              f"{args.cross_machine_tolerance:g} is expected):")
+        for difference in comparison.machine_differences:
+            print(f"  {difference}")
+    same = int((comparison.table["status"] == "same").sum())
+    print(f"compare: {same} of {len(comparison.table)} scores equal the baseline's within "
+          f"{args.cross_machine_tolerance:g}")
     if comparison.passed:
         print(f"compare: OK, no score dropped by more than {args.tolerance}")
         return 0
@@ -105,8 +116,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "compare", help="compare a run with a baseline (exit 1 on regressions)")
     compare.add_argument("run", metavar="RUN", help="run folder or run name")
     compare.add_argument("--baseline", required=True, type=Path, help="baseline JSON file")
-    compare.add_argument("--tolerance", type=float, default=0.005,
-                         help="largest allowed drop of a mean score (default 0.005)")
+    compare.add_argument("--tolerance", type=float, default=DEFAULT_TOLERANCE,
+                         help="regression threshold: largest allowed drop of a mean score "
+                              f"(default {DEFAULT_TOLERANCE})")
+    compare.add_argument("--cross-machine-tolerance", type=float,
+                         default=CROSS_MACHINE_TOLERANCE,
+                         help="a mean within this of the baseline's is reproduced, the "
+                              "round-off of another machine (status 'same'; default "
+                              f"{CROSS_MACHINE_TOLERANCE:g})")
     compare.add_argument("--subset", action="store_true",
                          help="compare only the methods and models present in the run")
     compare.add_argument("--runs-dir", type=Path, default=RUNS_DIR)

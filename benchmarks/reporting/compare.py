@@ -7,6 +7,16 @@ current run over the baseline's models and flags every score that dropped by
 more than the tolerance, every method or model that is missing, and a run of
 another dataset. A metric of :data:`metrics.LOWER_IS_BETTER` (KLD, EMD) is
 worse when it rises; every other one when it drops.
+
+Two thresholds, kept apart:
+
+* the **regression threshold** (``tolerance``, :data:`DEFAULT_TOLERANCE`): a mean
+  that drops by more fails the comparison;
+* the **cross-machine tolerance** (:data:`CROSS_MACHINE_TOLERANCE`): a mean within
+  it of the baseline's is the baseline's score reproduced (status ``same``), the
+  round-off another CPU, BLAS or library build leaves on the maps. A run from
+  another machine (the manifests' :mod:`~benchmarks.runs.machine` records differ)
+  is still compared; the comparison says where the machines differ.
 """
 
 from __future__ import annotations
@@ -21,12 +31,25 @@ import numpy as np
 import pandas as pd
 
 from benchmarks.reporting.tables import HEADLINE_METRICS
+from benchmarks.runs.machine import numerical_differences
 from benchmarks.runs.runner import LoadedRun
 from datasets.io import InputError, write_json
 from metrics import LOWER_IS_BETTER
 
 BASELINE_FORMAT = "pcsal-baseline/1"
 DEFAULT_TOLERANCE = 0.005
+"""Regression threshold: the largest drop of a mean score (metric units) that still passes."""
+
+CROSS_MACHINE_TOLERANCE = 5e-4
+"""Largest |change| of a mean score that is round-off of another machine, not a change.
+
+Measured: ``pcsal reproduce --no-sweep`` on the synthetic benchmark on an AVX-512 machine
+with its defaults, and again with numpy's SIMD dispatch off (its X86_V2 baseline), numba
+compiled for a generic CPU and one BLAS thread. 303 of the 360 (method, model, metric)
+scores were identical or within 1e-13; Tao and Liu moved on the rounded boxes (a few
+vertices of near-tied maps): per model up to 1.4e-4 AUC, 9.0e-4 NSS, 9.7e-5 LCC, and
+their means by 5.8e-6 AUC, 6.3e-5 NSS, 6.0e-6 LCC. 5e-4 is 8x the largest mean change,
+half the last digit a report prints (3 decimals) and a tenth of the regression threshold."""
 
 
 def make_baseline(run: LoadedRun, metrics: tuple[str, ...] = HEADLINE_METRICS) -> dict[str, Any]:
@@ -53,6 +76,7 @@ def make_baseline(run: LoadedRun, metrics: tuple[str, ...] = HEADLINE_METRICS) -
         "git_commit": run.manifest.get("git_commit"),
         "dataset": {key: dataset.get(key) for key in ("name", "spec", "options", "checksum")},
         "seed": run.manifest.get("seed"),
+        "machine": run.manifest.get("machine"),
         "metrics": list(metrics),
         "methods": methods,
     }
@@ -99,14 +123,18 @@ class Comparison:
     ----------
     table : DataFrame
         One row per (method, metric): baseline, current, delta (current -
-        baseline), models compared, status (``ok``, ``better``, ``WORSE``,
-        ``MISSING``).
+        baseline), models compared, status (``same``: within the cross-machine
+        tolerance; ``ok``: moved, within the regression threshold; ``better``,
+        ``WORSE``, ``MISSING``, ``new``).
     problems : list of str
         Everything that makes the comparison fail, in words.
+    machine_differences : list of str
+        Where the run's machine differs from the baseline's (not a failure).
     """
 
     table: pd.DataFrame
     problems: list[str] = field(default_factory=list)
+    machine_differences: list[str] = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
@@ -114,7 +142,8 @@ class Comparison:
 
 
 def compare_run(run: LoadedRun, baseline: dict[str, Any], tolerance: float = DEFAULT_TOLERANCE,
-                subset: bool = False) -> Comparison:
+                subset: bool = False,
+                cross_machine_tolerance: float = CROSS_MACHINE_TOLERANCE) -> Comparison:
     """Compare a run's scores with a baseline.
 
     Parameters
@@ -128,6 +157,9 @@ def compare_run(run: LoadedRun, baseline: dict[str, Any], tolerance: float = DEF
         Compare only the methods and models the run has (a quick check on a
         few models); by default every baseline method and model must be
         there.
+    cross_machine_tolerance : float
+        A mean within this of the baseline's is reproduced (status ``same``); must not
+        exceed ``tolerance``.
 
     Returns
     -------
@@ -135,6 +167,9 @@ def compare_run(run: LoadedRun, baseline: dict[str, Any], tolerance: float = DEF
     """
     if tolerance < 0 or not np.isfinite(tolerance):
         raise ValueError(f"tolerance: expected a finite number >= 0, got {tolerance}")
+    if not 0 <= cross_machine_tolerance <= tolerance:
+        raise ValueError(f"cross-machine tolerance: expected a number in [0, tolerance "
+                         f"{tolerance}], got {cross_machine_tolerance}")
     problems: list[str] = []
     ours, theirs = run.manifest["dataset"], baseline["dataset"]
     if (ours["name"], ours["checksum"]) != (theirs["name"], theirs["checksum"]):
@@ -172,7 +207,7 @@ def compare_run(run: LoadedRun, baseline: dict[str, Any], tolerance: float = DEF
             now = float(current.loc[wanted].mean())
             delta = now - before
             gain = -delta if metric in LOWER_IS_BETTER else delta
-            status = "ok"
+            status = "same" if abs(delta) <= cross_machine_tolerance else "ok"
             if gain < -tolerance:
                 status = "WORSE"
                 moved = "rose" if metric in LOWER_IS_BETTER else "dropped"
@@ -193,4 +228,5 @@ def compare_run(run: LoadedRun, baseline: dict[str, Any], tolerance: float = DEF
         problems.append(f"run {run.name} has no method in common with the baseline")
     table = pd.DataFrame(rows, columns=["method", "metric", "baseline", "current", "delta",
                                         "models", "status"])
-    return Comparison(table, problems)
+    return Comparison(table, problems,
+                      numerical_differences(run.manifest.get("machine"), baseline.get("machine")))

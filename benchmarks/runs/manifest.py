@@ -3,16 +3,13 @@
 Package version and git commit, dependency versions, the dataset (spec,
 options, checksum, classes, model ids), every method with all its
 parameters, the seed, the execution settings, start and end time and the
-machine.
+machine (:mod:`benchmarks.runs.machine`: CPU, numpy's SIMD level, BLAS, numba's target).
 """
 
 from __future__ import annotations
 
 import json
-import os
-import platform
 import subprocess
-import sys
 from collections.abc import Sequence
 from datetime import datetime
 from importlib import metadata
@@ -20,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from benchmarks import __version__
+from benchmarks.runs.machine import machine
 from benchmarks.runs.specs import MethodSpec
 from datasets.io import write_json
 from datasets.model import Dataset
@@ -56,16 +54,6 @@ def dependency_versions() -> dict[str, str | None]:
         except metadata.PackageNotFoundError:
             versions[name] = None
     return versions
-
-
-def machine() -> dict[str, Any]:
-    return {
-        "hostname": platform.node(),
-        "platform": platform.platform(),
-        "processor": platform.processor() or platform.machine(),
-        "cpus": os.cpu_count(),
-        "python": sys.version.split()[0],
-    }
 
 
 def build_manifest(

@@ -9,7 +9,15 @@ from scipy.spatial import cKDTree
 
 from datasets import get_dataset
 from datasets import synthetic as synthetic_module
+from datasets.build_synthetic_release import regenerate, release_differences
 from datasets.synthetic import PARTICIPANT_SIGMA, SYNTHETIC_CLASSES, SyntheticDataset
+from datasets.synthetic_release import (
+    RELEASE_CHECKSUM,
+    RELEASE_PATH,
+    ReleasedModel,
+    read_release,
+    write_release,
+)
 
 
 @pytest.fixture(scope="module")
@@ -115,13 +123,14 @@ def test_errors():
 
 
 def test_generated_models_are_kept_on_disk_exactly(tmp_path, monkeypatch):
+    """A seed other than the shipped default's is generated once and kept on disk."""
     monkeypatch.setenv("PCSAL_DATA_DIR", str(tmp_path))
-    generated = synthetic_module._generate_now(0, "creature", 1, 24)  # creature_2, no disk
+    generated = synthetic_module.generate_model(1, "creature", 1, 24)  # creature_2, no disk
     synthetic_module._generate.cache_clear()
-    get_dataset("synthetic").load("creature_2")  # generates and keeps it
-    path = synthetic_module.generated_path(0, "creature", 1, 24)
+    get_dataset("synthetic:seed=1").load("creature_2")  # generates and keeps it
+    path = synthetic_module.generated_path(1, "creature", 1, 24)
     assert path.is_file() and path.parent == tmp_path / "synthetic"
-    assert synthetic_module.generated_path(0, "creature", 1, 12) != path  # other arguments
+    assert synthetic_module.generated_path(1, "creature", 1, 12) != path  # other arguments
     made = []
     original = synthetic_module.simulate_participants
     monkeypatch.setattr(synthetic_module, "simulate_participants",
@@ -129,7 +138,7 @@ def test_generated_models_are_kept_on_disk_exactly(tmp_path, monkeypatch):
 
     def reloaded():
         synthetic_module._generate.cache_clear()
-        return get_dataset("synthetic").load("creature_2")
+        return get_dataset("synthetic:seed=1").load("creature_2")
 
     model = reloaded()
     assert made == []  # read back, not generated
@@ -147,3 +156,67 @@ def test_generated_models_are_kept_on_disk_exactly(tmp_path, monkeypatch):
     np.testing.assert_array_equal(again.ground_truth, generated.ground_truth)
     assert reloaded() is not None and made == [1]
     synthetic_module._generate.cache_clear()  # later tests generate under their own settings
+
+
+@pytest.mark.cpu_sensitive
+def test_the_default_is_the_shipped_release_on_every_machine(monkeypatch):
+    """``synthetic`` is read from the package, never generated: one checksum everywhere."""
+    assert RELEASE_CHECKSUM == "85ebfa300374605c"  # the committed baseline's dataset
+    assert RELEASE_PATH.is_file() and RELEASE_PATH.stat().st_size <= 3 * 2**20
+    monkeypatch.setattr(synthetic_module, "generate_model", lambda *a: pytest.fail("generated"))
+    synthetic_module._generate.cache_clear()
+    try:
+        dataset = get_dataset("synthetic")
+        assert dataset.checksum() == RELEASE_CHECKSUM
+        shipped = read_release()
+        for model_id in dataset.ids:
+            model = dataset.load(model_id)
+            np.testing.assert_array_equal(model.vertices, shipped[model_id].vertices)
+            np.testing.assert_array_equal(dataset.salient_vertices(model_id),
+                                          shipped[model_id].salient)
+            assert model.faces.dtype == np.int64
+    finally:
+        synthetic_module._generate.cache_clear()
+
+
+@pytest.mark.cpu_sensitive
+def test_the_generator_still_makes_the_shipped_release():
+    """The script that made the file makes it again here, to round-off (1e-12; 6.7e-16 measured
+    between AVX-512 and AVX2), with identical faces, salient vertices and selections."""
+    assert release_differences(read_release(), regenerate()) == []
+
+
+def test_release_differences_name_what_moved():
+    shipped = read_release()
+    model_id = "spindle_2"
+    base = shipped[model_id]
+    moved_vertices = base.vertices.copy()
+    moved_vertices[7, 1] += 1e-9
+    changed = dict(shipped)
+    changed[model_id] = ReleasedModel(moved_vertices, base.faces, base.salient,
+                                      base.ground_truth, (base.participants[0] + 1,
+                                                          *base.participants[1:]))
+    assert release_differences(shipped, changed) == [
+        "spindle_2: participants' selections differ",
+        "spindle_2: vertices differ by up to 1e-09"]
+
+
+def test_release_round_trip_and_bad_files(tmp_path):
+    shipped = read_release()
+    path = tmp_path / "release.npz"
+    write_release(path, {"blob_1": shipped["blob_1"]})
+    again = read_release(path)
+    assert list(again) == ["blob_1"] and release_differences({"blob_1": shipped["blob_1"]},
+                                                             again) == []
+    broken = tmp_path / "broken.npz"
+    broken.write_bytes(b"not an npz")
+    with pytest.raises(ValueError, match=r"broken\.npz: cannot read the shipped synthetic"):
+        read_release(broken)
+    other = tmp_path / "other.npz"
+    np.savez(other, version=np.array(99), ids=np.array(["blob_1"]))
+    with pytest.raises(ValueError, match=r"other\.npz: synthetic release version 99"):
+        read_release(other)
+    partial = tmp_path / "partial.npz"
+    np.savez(partial, version=np.array(1), ids=np.array(["blob_1"]))
+    with pytest.raises(ValueError, match=r"partial\.npz: model 'blob_1' lacks vertices"):
+        read_release(partial)

@@ -1,12 +1,21 @@
 """The methods' maps did not move with their speed-up (issue 22): ``tests/support/saved_maps.py``.
 
-Every map must be bit-identical to the saved one (sha256 of its float64
-bytes), except for the methods in :data:`ROUND_OFF_ONLY`, whose maps may
-differ by round-off only (the reason is given there): one of those must be
-bit-identical or correlate with the saved float32 copy at r >= 0.9999.
+A map is compared with its saved float32 copy, on any machine, to
+
+* the float32 copy's own rounding (:data:`FLOAT32_ROUNDING` of each value), plus
+* the round-off another CPU, BLAS or numba target leaves on it
+  (:data:`CROSS_MACHINE`, a fraction of the map's largest |value|), or, for the
+  methods of :data:`NEAR_TIES`, their measured local moves and correlation.
+
+Bit identity (the sha256 of the float64 bytes) is an opt-in check for a refactor
+that must not move a bit, on the machine that saved the maps:
+``PCSAL_BIT_IDENTICAL=1 pytest tests/saliency/test_saved_maps.py`` (not for the
+methods of :data:`ROUND_OFF_ONLY`, whose maps moved by round-off on purpose).
 """
 
 from __future__ import annotations
+
+import os
 
 import numpy as np
 import pytest
@@ -14,7 +23,35 @@ import pytest
 from datasets import get_dataset
 from tests.support.saved_maps import SAVED, fixture_path, key, map_digest, real_meshes, runner_maps
 
-MIN_CORRELATION = 0.9999
+pytestmark = pytest.mark.cpu_sensitive
+
+BIT_IDENTICAL = os.environ.get("PCSAL_BIT_IDENTICAL", "") not in ("", "0")
+"""``PCSAL_BIT_IDENTICAL=1``: also require the saved sha256 of the float64 map."""
+
+FLOAT32_ROUNDING = 2.0**-24
+"""|float32(x) - x| <= 2^-24 |x|: how far the saved copy itself is from the map it copies."""
+
+CROSS_MACHINE = 1e-9
+"""Largest |map - saved copy| beyond :data:`FLOAT32_ROUNDING`, per max |map|.
+
+Measured over every saved map (24 synthetic and 20 real meshes per method) between
+this machine's defaults (AVX-512, numba for the host CPU) and the second numerical
+configuration of ``tests/test_numerical_configurations.py`` (numpy's baseline SIMD,
+numba for a generic CPU, one BLAS thread): at most 3.7e-17 for every method outside
+:data:`NEAR_TIES` (1 - r <= 4.6e-15); none of those maps was bit-identical. 1e-9 keeps
+a margin of 10^7 and still catches a change of one value by a millionth."""
+
+NEAR_TIES: dict[str, tuple[float, float, str]] = {
+    "tao": (5e-3, 2e-5, "on the rounded boxes (flat sides, exact symmetries) a few vertices "
+                        "move by up to 1.8e-3 of the map's scale under another SIMD dispatch "
+                        "of numpy (1 - r <= 1.1e-7); a discrete choice on near-ties"),
+    "liu": (5e-3, 2e-5, "as Tao: up to 5.5e-4 on the rounded boxes (1 - r <= 4.6e-8)"),
+    "lee": (5e-3, 2e-5, "up to 1.8e-3 of the scale at a few vertices (rounded_box_1, mesh 42), "
+                        "1 - r <= 3.6e-6, on this machine too: the maps were saved with "
+                        "another summation order (ROUND_OFF_ONLY)"),
+}
+"""Method -> (largest local move per max |map|, largest 1 - r, why): maps whose round-off is
+amplified at a few vertices; still a real change (noise, a moved feature) fails."""
 
 ROUND_OFF_ONLY: dict[str, str] = {
     "ps": "the principal axis from eigh of the 33 x 33 scatter matrix instead of the SVD of the "
@@ -27,7 +64,7 @@ ROUND_OFF_ONLY: dict[str, str] = {
     "lee": "another summation order moves the map by rounding only (the tolerance Lee's maps "
            "were saved with)",
 }
-"""Method -> why its maps are equal to the saved ones only up to round-off."""
+"""Method -> why its maps are not bit-identical to the saved ones even on the saving machine."""
 
 CHANGED_ON_PURPOSE: dict[tuple[str, str], str] = {
     ("ps", "blob"): "a fix, not a speed-up (commit 039c046): the blobs' FPFH are constant up to "
@@ -58,20 +95,23 @@ def check_map(saved: dict[str, np.ndarray], method: str, part: str, model_id: st
     if part == "synthetic" and (method, model_id.rsplit("_", 1)[0]) in CHANGED_ON_PURPOSE:
         assert np.ptp(values) == 0, f"{name} moved: it must be constant now"
         return
-    same_bits = map_digest(values) == str(saved[key(part, model_id) + "/sha256"])
-    if method not in ROUND_OFF_ONLY:
-        assert same_bits, f"{name} moved"
+    if BIT_IDENTICAL and method not in ROUND_OFF_ONLY:
+        assert map_digest(values) == str(saved[key(part, model_id) + "/sha256"]), (
+            f"{name} moved: not bit-identical (PCSAL_BIT_IDENTICAL)")
     kept = values[::int(saved[f"{part}/stride"])]
     reference = saved[key(part, model_id) + "/values"].astype(np.float64)
     assert kept.shape == reference.shape, f"{name}: {kept.shape} points, saved {reference.shape}"
-    if same_bits:
-        return
-    if np.ptp(reference) == 0:  # a constant map (CS on the blobs) has no correlation
-        assert np.allclose(kept, reference, atol=1e-6), f"{name} moved: the saved map is constant"
-        return
-    # float32 copies: the correlation of an unchanged map with its copy is 1 - O(1e-14)
-    r = np.corrcoef(kept, reference)[0, 1]
-    assert r >= MIN_CORRELATION, f"{name} moved: r = {r:.6f} against the saved map"
+    scale = max(float(np.abs(kept).max(initial=0.0)), float(np.abs(reference).max(initial=0.0)))
+    beyond_float32 = np.abs(kept - reference) - FLOAT32_ROUNDING * np.abs(kept)
+    local, correlation = NEAR_TIES.get(method, (CROSS_MACHINE, 0.0, ""))[:2]
+    worst = float(beyond_float32.max(initial=0.0))
+    assert worst <= local * scale, (
+        f"{name} moved: {worst / max(scale, 1e-300):.3g} of the map's scale beyond float32 "
+        f"rounding at vertex {int(np.argmax(beyond_float32)) * int(saved[f'{part}/stride'])} "
+        f"(allowed {local:g})")
+    if correlation and np.ptp(reference) > 0:
+        r = np.corrcoef(kept, reference)[0, 1]
+        assert 1 - r <= correlation, f"{name} moved: 1 - r = {1 - r:.3g} (allowed {correlation:g})"
 
 
 def check_part(saved: dict[str, np.ndarray], method: str, part: str, dataset,
@@ -123,16 +163,34 @@ def test_real_maps_did_not_move(saved, shared_data, method):
     check_part(saved[method], method, "real", real_meshes(shared_data), SAVED[method].real_ids)
 
 
-@pytest.mark.parametrize("method", ["cs", "ls"])
+@pytest.mark.parametrize("method", ["cs", "ls", "tao"])
 def test_a_moved_map_is_caught(saved, method):
-    """The check fails on a map changed in one point by a millionth, or by noise."""
+    """The check fails on a map changed in one value by a millionth (a near-ties method: by
+    1 % of its scale), and on noise of 1 % of its spread."""
     synthetic = get_dataset("synthetic")
     model_id, _, values = next(runner_maps(synthetic, synthetic.ids[:1], [method]))
     check_map(saved[method], method, "synthetic", model_id, values)
+    assert np.abs(values).max() <= 10  # so that a millionth is far beyond CROSS_MACHINE
     moved = values.copy()
-    if method in ROUND_OFF_ONLY:  # r must fall below 0.9999, so the noise is large
-        moved += np.random.default_rng(0).normal(scale=0.05 * np.std(values), size=len(values))
-    else:
-        moved[0] += 1e-6
+    moved[0] += 1e-2 * np.abs(values).max() if method in NEAR_TIES else 1e-6
     with pytest.raises(AssertionError, match="moved"):
         check_map(saved[method], method, "synthetic", model_id, moved)
+    noisy = values + np.random.default_rng(0).normal(scale=0.01 * np.std(values),
+                                                     size=len(values))
+    with pytest.raises(AssertionError, match="moved"):
+        check_map(saved[method], method, "synthetic", model_id, noisy)
+
+
+def test_bit_identity_is_opt_in(saved, monkeypatch):
+    """A map moved by one ulp passes the default check and fails under PCSAL_BIT_IDENTICAL."""
+    synthetic = get_dataset("synthetic")
+    model_id, _, values = next(runner_maps(synthetic, synthetic.ids[:1], ["cs"]))
+    ulp = values.copy()
+    ulp[np.argmax(np.abs(ulp))] = np.nextafter(ulp[np.argmax(np.abs(ulp))], np.inf)
+    monkeypatch.setattr(f"{__name__}.BIT_IDENTICAL", False)
+    check_map(saved["cs"], "cs", "synthetic", model_id, ulp)
+    monkeypatch.setattr(f"{__name__}.BIT_IDENTICAL", True)
+    if map_digest(values) == str(saved["cs"][key("synthetic", model_id) + "/sha256"]):
+        check_map(saved["cs"], "cs", "synthetic", model_id, values)  # the saving machine's bits
+    with pytest.raises(AssertionError, match="not bit-identical"):
+        check_map(saved["cs"], "cs", "synthetic", model_id, ulp)

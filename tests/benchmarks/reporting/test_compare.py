@@ -42,8 +42,58 @@ def test_baseline_holds_per_model_scores_and_means(tmp_path, baseline):
 def test_identical_rerun_passes(tmp_path, baseline):
     comparison = compare_run(_run(tmp_path, "again"), read_baseline(baseline))
     assert comparison.passed, comparison.problems
-    assert set(comparison.table["status"]) == {"ok"}
+    assert set(comparison.table["status"]) == {"same"}
     assert comparison.table["delta"].abs().max() == 0
+    assert comparison.machine_differences == []  # same machine, same configuration
+
+
+def _shifted(data, method, metric, by):
+    data["methods"][method]["models"][metric] = {
+        k: v + by for k, v in data["methods"][method]["models"][metric].items()}
+    return data
+
+
+def test_round_off_is_same_a_small_change_is_ok_and_the_thresholds_stay_apart(tmp_path,
+                                                                              baseline):
+    run = _run(tmp_path, "again")
+    data = _shifted(read_baseline(baseline), "height", "auc", 4e-7)  # another machine's round-off
+    table = compare_run(run, data).table.set_index(["method", "metric"])
+    assert table.loc[("height", "auc"), "status"] == "same"
+    data = _shifted(read_baseline(baseline), "height", "auc", -0.006)
+    assert compare_run(run, data).table.set_index(["method", "metric"]).loc[
+        ("height", "auc"), "status"] == "better"
+    data = _shifted(read_baseline(baseline), "height", "auc", 2e-3)  # moved, within 0.005
+    comparison = compare_run(run, data)
+    assert comparison.passed
+    assert comparison.table.set_index(["method", "metric"]).loc[("height", "auc"),
+                                                                "status"] == "ok"
+    assert compare_run(run, data, cross_machine_tolerance=3e-3).table.set_index(
+        ["method", "metric"]).loc[("height", "auc"), "status"] == "same"
+    with pytest.raises(ValueError, match="cross-machine tolerance: expected a number in"):
+        compare_run(run, data, tolerance=0.001, cross_machine_tolerance=0.01)
+
+
+def test_another_machine_is_named_and_still_compared(tmp_path, baseline, capsys):
+    data = read_baseline(baseline)
+    assert data["machine"]["simd"]["dispatched"] == load_run(
+        tmp_path / "base").manifest["machine"]["simd"]["dispatched"]
+    data["machine"] = {**data["machine"], "cpu": "Some Other CPU",
+                       "simd": {"baseline": ["X86_V2"], "dispatched": ["X86_V3"]},
+                       "libraries": {**data["machine"]["libraries"], "numpy": "2.9.0"}}
+    comparison = compare_run(_run(tmp_path, "again"), data)
+    assert comparison.passed
+    assert [d.split(":")[0] for d in comparison.machine_differences] == ["cpu", "simd",
+                                                                         "libraries"]
+    assert "vs X86_V3" in comparison.machine_differences[1]
+    assert "numpy 2.9.0" in comparison.machine_differences[2]
+    other = tmp_path / "other-machine.json"
+    other.write_text(json.dumps(data))
+    assert main(["compare", str(tmp_path / "again"), "--baseline", str(other)]) == 0
+    out = capsys.readouterr().out
+    assert "come from different machines" in out and "cpu: " in out
+    old = {key: value for key, value in data.items() if key != "machine"}
+    assert compare_run(_run(tmp_path, "third"), old).machine_differences == [
+        "one of the two runs does not record its machine"]
 
 
 def test_a_drop_beyond_the_tolerance_fails(tmp_path, baseline):

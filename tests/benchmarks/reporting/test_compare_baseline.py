@@ -8,13 +8,18 @@ dropped.
 
 from __future__ import annotations
 
+import pytest
+
 from benchmarks.cli import main
-from benchmarks.reporting.compare import read_baseline
+from benchmarks.reporting.compare import compare_run, read_baseline
+from benchmarks.runs.runner import load_run
 from datasets import get_dataset
 from tests.support.paths import REPO
 
 BASELINE = REPO / "reports" / "baselines" / "synthetic.json"
 MODELS = "spiky_sphere_1,creature_3,blob_2"
+
+pytestmark = pytest.mark.cpu_sensitive
 
 
 def test_synthetic_scores_did_not_drop(tmp_path, capsys):
@@ -30,6 +35,10 @@ def test_synthetic_scores_did_not_drop(tmp_path, capsys):
     captured = capsys.readouterr()
     assert status == 0, captured.err
     assert "WORSE" not in captured.out
+    # the committed scores reproduce, on this machine or another, to the cross-machine tolerance
+    comparison = compare_run(load_run(tmp_path / "check"), baseline, subset=True)
+    compared = comparison.table[comparison.table["status"] != "new"]
+    assert set(compared["status"]) == {"same"}, compared[compared["status"] != "same"]
 
 
 def test_the_baseline_is_of_the_default_synthetic_dataset():
