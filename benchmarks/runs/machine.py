@@ -58,8 +58,9 @@ def blas_libraries() -> list[dict[str, Any]]:
     from threadpoolctl import threadpool_info
 
     keys = ("internal_api", "version", "architecture", "threading_layer", "num_threads")
-    return [{key: info.get(key) for key in keys}
-            for info in threadpool_info() if info.get("user_api") == "blas"]
+    found = [{key: info.get(key) for key in keys}
+             for info in threadpool_info() if info.get("user_api") == "blas"]
+    return sorted(found, key=lambda blas: (str(blas["internal_api"]), str(blas["version"])))
 
 
 def numba_cpu() -> str:
