@@ -1,4 +1,4 @@
-"""Published reference numbers shipped in ``benchmarks/reference/`` (see its README).
+"""Published reference numbers shipped in ``benchmarks/reporting/reference/`` (see its README).
 
 Two sources, both on SHREC 2007 with the Schelling ground truth:
 

@@ -40,7 +40,7 @@ MAX_GROUPED_BARS = 10  # more methods per class (a sweep) make an unreadable bar
 PUBLISHED_NOTE = (
     "AUC per class as published: the seed paper's Table 1 (SS, CS, PW, Ours, HS) and the "
     "per-class means of Tasse et al. 2016's per-model scores (RS, CS, LS, MS, PS, HS); "
-    "sources in benchmarks/reference/README.md."
+    "sources in benchmarks/reporting/reference/README.md."
 )
 
 

@@ -120,7 +120,7 @@ class Table1:
         if self.published is not None:
             notes.append(
                 "Columns marked (seed Table 1) and (Tasse 2016) are PUBLISHED numbers "
-                "(benchmarks/reference/README.md), not computed by this run."
+                "(benchmarks/reporting/reference/README.md), not computed by this run."
             )
         elif self.published_note:
             notes.append(f"Published SHREC 2007 columns omitted: {self.published_note}.")

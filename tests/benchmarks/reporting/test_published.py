@@ -1,4 +1,4 @@
-"""The published reference data shipped in benchmarks/reference (no ../shared needed)."""
+"""The published reference data shipped in benchmarks/reporting/reference (no ../shared needed)."""
 
 from __future__ import annotations
 
