@@ -24,6 +24,13 @@ sum_q SPFH(q) / |p - q|``): it leaves out ``SPFH(p)`` and weights by the
 
 Everything is vectorised over the (point, neighbour) pairs of a CSR
 :class:`~saliency.geometry.Neighbourhoods`.
+
+The pair features, the SPFH and the weighting are numba kernels over blocks
+of rows in threads (:mod:`saliency.geometry._row_blocks`), in the operation
+order of the numpy form they replaced, so the descriptors are unchanged bit
+for bit (see ``_pair_feature``). :func:`density_neighbours` is Tasse et
+al.'s density-sized neighbourhood: the first 10 % step of the radius that
+reaches the density, predicted, then checked by one pair count on a grid.
 """
 
 from __future__ import annotations

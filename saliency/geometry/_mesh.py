@@ -5,6 +5,10 @@ matrix, per-vertex mean curvature from the Laplacian of the coordinates,
 Gaussian-weighted averaging of a per-vertex field over Euclidean balls, and
 a vertex-clustering simplification that keeps a map from the original
 vertices to the simplified ones.
+
+The Gaussian-weighted averages (Lee, SS) take every scale from one grid
+scan in blocks of rows, each pair of points visited once and added to both
+points' sums (:func:`gaussian_weighted_averages`).
 """
 
 from __future__ import annotations

@@ -13,6 +13,11 @@ written straight into a CSR ``indices`` array (two passes: count, then fill;
 one when the sizes are known), blocks of queries in threads.
 :func:`floored_balls` finds the k-th neighbour and the ball of radius
 ``max(r, d_k)`` together, in one scan whose gathered distances serve both.
+
+``_runs_in_reach`` is the one visit of the grid cells within reach of a
+query, as runs of points in the cells' order; the ball scans here, the FPFH
+density totals (:mod:`saliency.geometry._fpfh`), CS's cluster adjacency and
+Wu's local contrast all scan through it.
 """
 
 from __future__ import annotations

@@ -3,6 +3,13 @@
 Balls are found on a uniform grid (:mod:`saliency.geometry._neighbour_search`);
 reductions are numba kernels over the CSR lists (no Python loop over points,
 no per-entry temporaries).
+
+:class:`Neighbourhoods` (``indptr``, ``indices``) reduces over its lists
+(``mean``, ``scatter_sum``, ``nearest``); :func:`ball_neighbourhoods`,
+:func:`radius_neighbourhoods` (balls of :func:`effective_radii`, the radius
+floored at the ``k_min``-th neighbour's distance) and
+:func:`knn_neighbourhoods` build them, on a grid from
+:func:`neighbourhood_grid` or :func:`floored_grid`.
 """
 
 from __future__ import annotations

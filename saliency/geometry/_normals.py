@@ -1,4 +1,10 @@
-"""PCA frames of neighbourhoods and normals with a consistent outward orientation."""
+"""PCA frames of neighbourhoods and normals with a consistent outward orientation.
+
+:func:`neighbourhood_covariances` (of any per-point values over CSR
+neighbourhoods), :func:`pca_frames` (means, eigenvalues and axes of each
+neighbourhood) and :func:`orient_normals` (signs made consistent along a
+spanning forest of the k-nearest graph, outward on closed surfaces).
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,12 @@
-"""Input validation and scale normalisation of raw point sets."""
+"""Input validation and scale normalisation of raw point sets.
+
+:func:`validate_points` and :func:`validate_faces` check input (a
+``ValueError`` naming the argument), :func:`bounding_radius` and
+:func:`normalise_scale` give the scale ``R`` every method measures in, and
+:func:`canonical_order` an order of the points that does not depend on the
+input's, so that a method working in it maps a permuted input to the
+permuted map.
+"""
 
 from __future__ import annotations
 

@@ -11,6 +11,14 @@ fork-safe, the workqueue layer not thread-safe).
 The number of threads is numba's setting, ``numba.config.NUMBA_NUM_THREADS``:
 the usable CPUs unless the ``NUMBA_NUM_THREADS`` environment variable says
 otherwise (joblib's worker processes set it to avoid oversubscription).
+
+:func:`over_row_blocks` and :func:`stacked_over_row_blocks` run a kernel
+over the blocks of :func:`row_blocks`; :func:`stable_argsort` is a threaded
+stable sort; :func:`read_only` passes kernel inputs as read-only views, so
+numba compiles each kernel once for :class:`ShapeGeometry`'s cached
+(read-only) arrays and a caller's own (checked in a fresh interpreter by
+``tests/saliency/geometry/test_row_blocks.py``). Kernels work over CSR
+lists without per-entry temporaries.
 """
 
 from __future__ import annotations

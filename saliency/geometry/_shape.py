@@ -1,4 +1,27 @@
-"""One shape's geometry, computed lazily and once per parameter set."""
+"""One shape's geometry, computed lazily and once per parameter set.
+
+:class:`ShapeGeometry` gives frames (:meth:`~ShapeGeometry.normalised`,
+:meth:`~ShapeGeometry.transformed`, :meth:`~ShapeGeometry.subset`, each a
+cached ``ShapeGeometry`` of its own), the k-d :meth:`~ShapeGeometry.tree`,
+``knn``, ``nearest``, ``effective_radii``, ``radius_neighbourhoods``,
+``pca``, oriented ``normals``, ``quadric_curvatures``, mesh
+``mean_curvature``, ``density`` and ``point_set_fpfh`` (Tasse et al.'s
+FPFH), ``triangle_areas``, ``vertex_areas``, ``surface_area`` (mesh, or the
+point-cloud estimate), ``vertex_adjacency``, ``surface_adjacency`` /
+``surface_graph`` (mesh edges, or the symmetrised k-nearest graph of a
+cloud), ``patches`` and ``zernike_descriptors``.
+
+Memory at 10^6 points: no list of more than :data:`KEPT_LIST_ENTRIES`
+entries is kept. Longer k-nearest lists (CS's normals and FPFH there) are
+made by chunks for the PCA and the orientation, and with 32-bit indices for
+the FPFH, then dropped; kept lists that ``point_set_fpfh`` needs at several
+``k`` come from one query of the largest (a prefix where no distance tie
+can reorder it; tied points are queried again). Balls over that size are
+made and reduced in blocks of centres
+(:meth:`~ShapeGeometry.over_radius_neighbourhoods`), with the same values
+either way. ``benchmarks/perf/bench_memory.py`` measures every bare-cloud
+method in a fresh process against 2 GB.
+"""
 
 from __future__ import annotations
 

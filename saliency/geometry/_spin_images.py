@@ -19,6 +19,10 @@ normals; the ball holds the same points near a flat surface and needs only
 a ball search). Points are interpolated between bin *centres*, those beyond
 the outermost centre entirely into the outermost bin, so that no weight is
 lost: every image sums to the number of points in its support.
+
+:func:`ball_spin_images` bins each ball's points as the grid scan finds
+them, in the scan's order, so no neighbour list is built; its images are
+those of :func:`spin_images` bit for bit.
 """
 
 from __future__ import annotations

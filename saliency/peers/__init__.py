@@ -6,8 +6,11 @@ methods: ``_cluster`` (CS, with its supervoxel clustering ``_supervoxels``),
 ``_spectral`` (SS) and ``_lee`` (Lee); the seed's Zernike-descriptor mesh
 methods ``_tao`` (Tao 2015), ``_liu`` (Liu 2016; the two share
 ``_zernike_patches``) and ``_wu`` (Wu 2013), which also run on bare clouds
-over a k-nearest graph. Their shared geometry (neighbourhoods, normals, FPFH,
-mesh operators) is :mod:`saliency.geometry`.
+over a k-nearest graph; ``_leifman`` (Leifman 2012: spin-image distinctness,
+extremities of a landmark-MDS embedding, association along the surface).
+``_distinctness`` is the Goferman-style distinctness kernel LS and Leifman
+share. Their shared geometry (neighbourhoods, normals, FPFH, mesh
+operators) is :mod:`saliency.geometry`.
 """
 
 from saliency.peers._cluster import ClusterSaliency

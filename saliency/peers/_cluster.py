@@ -43,6 +43,12 @@ is a cluster saliency equal for all clusters: the map is constant, 0
 everywhere after min–max normalisation (:func:`saliency.base.minmax`), and
 scores chance. :meth:`ClusterSaliency._compute` returns that constant map
 explicitly rather than through the 0/0.
+
+Its inner loops are numba kernels over blocks of rows in threads, like
+SCS's: the cluster adjacency is one grid ball scan (:func:`cluster_adjacency`),
+and the point-to-cluster weights take each bin for all of a point's clusters
+at once (vector lanes) and are normalised in place as scipy's diagonal
+products would be, bit for bit.
 """
 
 from __future__ import annotations

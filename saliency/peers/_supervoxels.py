@@ -20,6 +20,11 @@ the authors' public code (``ftasse/ClusterBasedSaliency``):
 The authors' passes update labels in place in cluster order (and in
 parallel); here each pass is evaluated from the labels at its start, which
 differs only in ties and in the order of relabelling.
+
+The k-means pass runs over blocks of voxels in threads; each block tests
+only the clusters whose window reaches its bounding box, and sums a
+candidate's chi-square only while it can still win, with the labels of the
+full evaluation bit for bit.
 """
 
 from __future__ import annotations
