@@ -14,7 +14,7 @@ The probe's address space is capped at :data:`ADDRESS_SPACE_CAP` so that a
 method far over the limit fails with a ``MemoryError`` instead of taking a
 shared machine's memory, and it is stopped after :data:`TIMEOUT_SECONDS`.
 
-Measured figures are in the README ("Peak memory at 10^6 points"). Tao, Liu
+Measured figures are in `docs/PERFORMANCE.md` ("Peak memory at 10^6 points"). Tao, Liu
 and Wu scale with the square of the cloud (balls of a fixed fraction of R):
 Tao took 1,697 s at 10^6 points (1.30 GiB) and Wu 2,591 s (1.07 GiB) under a
 load of 6-10, within :data:`TIMEOUT_SECONDS` but not by much; Liu (Tao's

@@ -1,5 +1,6 @@
-"""Reading and writing the files the harness works with (three modules, as trimesh's ``exchange``).
+"""Reading and writing the files the harness works with (four modules, as trimesh's ``exchange``).
 
+* :mod:`datasets.io.errors`: :class:`InputError` and the file check every reader shares;
 * :mod:`datasets.io.shapes`: point clouds and meshes (PLY, OFF, OBJ, XYZ/TXT, ``.npy``);
 * :mod:`datasets.io.maps`: per-vertex maps (``.val``), selections (``.pid``),
   landmark tables (``.vts``), a coloured PLY for viewing a map;

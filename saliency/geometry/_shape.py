@@ -9,7 +9,8 @@ cached ``ShapeGeometry`` of its own), the k-d :meth:`~ShapeGeometry.tree`,
 FPFH), ``triangle_areas``, ``vertex_areas``, ``surface_area`` (mesh, or the
 point-cloud estimate), ``vertex_adjacency``, ``surface_adjacency`` /
 ``surface_graph`` (mesh edges, or the symmetrised k-nearest graph of a
-cloud), ``patches`` and ``zernike_descriptors``.
+cloud), ``patches`` and ``zernike_descriptors``. What two methods share is
+computed once (PS and LS: the FPFH neighbourhoods and normals at 0.01 R).
 
 Memory at 10^6 points: no list of more than :data:`KEPT_LIST_ENTRIES`
 entries is kept. Longer k-nearest lists (CS's normals and FPFH there) are
