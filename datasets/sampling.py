@@ -7,7 +7,7 @@
 * :class:`PointTransfer`: carries a per-point map back to the vertices,
   either from the nearest point or by inverse-distance weighting over the
   ``k`` nearest points (the default, ``k = 4``). Evaluation is per mesh
-  vertex (PROTOCOL §2), so a map computed on resampled points is always
+  vertex (docs/PROTOCOL.md §2), so a map computed on resampled points is always
   transferred before scoring. Transfer uses the points' *clean* positions
   (before noise): noise perturbs what the method sees, not where its values
   belong.

@@ -2,7 +2,7 @@
 and the MIT/Tübingen benchmark's on a surface (CC, SIM, KLD, IG, AUC-Judd, EMD).
 
 Plain functions over numpy arrays; a metric never knows which method made
-a map. :func:`score` (the protocol, PROTOCOL §3) and :func:`score_metrics`
+a map. :func:`score` (the protocol, docs/PROTOCOL.md §3) and :func:`score_metrics`
 (any named set) are what the runner calls per model; the others are the
 building blocks. The distribution metrics weigh vertices by area by
 default (:func:`vertex_weights`); shuffled AUC and a centre-bias baseline

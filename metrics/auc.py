@@ -3,7 +3,7 @@
 Three variants:
 
 * :func:`auc_borji` — the number Tasse et al. (2016) publish: Borji's
-  shuffled-negatives AUC with 20 evenly spaced thresholds (PROTOCOL §3).
+  shuffled-negatives AUC with 20 evenly spaced thresholds (docs/PROTOCOL.md §3).
 * :func:`auc_exact` — the threshold-free ROC AUC (Mann–Whitney U), selected
   vertices against every other vertex, ties counted half.
 * :func:`auc_judd` — the MIT benchmark's AUC-Judd: the fixated vertices'

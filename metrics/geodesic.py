@@ -1,6 +1,6 @@
 """Geodesic distances from a few source vertices, truncated at a maximum distance.
 
-The ground-truth and human maps of PROTOCOL §3 only need distances up to
+The ground-truth and human maps of docs/PROTOCOL.md §3 only need distances up to
 ``3 sigma`` around each selected vertex, so every method here returns, per
 source, the vertices within ``max_distance`` and their distances, as one
 row of a sparse matrix.

@@ -1,4 +1,4 @@
-"""Saliency maps built from selected points: the ground-truth and human maps of PROTOCOL §3.
+"""Saliency maps built from selected points: the ground-truth and human maps of docs/PROTOCOL.md §3.
 
 ``m(v) = sum_k c_k exp(-g(v, k)^2 / (2 sigma^2))`` over the distinct selected
 vertices ``k`` with selection counts ``c_k`` (summed over participants), ``g``

@@ -33,7 +33,7 @@ def nss(saliency: np.ndarray, positives: np.ndarray | Sequence[int]) -> float:
     float
         In units of standard deviations; positive when selected vertices are
         more salient than average. 0 for a constant map (Tasse's code would
-        return the constant itself there; PROTOCOL §3 fixes 0).
+        return the constant itself there; docs/PROTOCOL.md §3 fixes 0).
     """
     values = as_map(saliency)
     return checked_nss(values, as_positives(positives, len(values)))

@@ -88,7 +88,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "constraints: true/false for a switch, a number, an option, none, [a,b] for a list",
     )
     defaults = inspect.signature(SparseCodingSaliency.__init__).parameters
-    group = parser.add_argument_group("SCS parameters (--method scs; PROTOCOL §1)")
+    group = parser.add_argument_group("SCS parameters (--method scs; docs/PROTOCOL.md §1)")
     for name, (choices, text) in SCS_FLAGS.items():
         group.add_argument(
             "--" + name.replace("_", "-"), dest=name, type=scs_flag_reader(name), choices=choices,

@@ -5,7 +5,7 @@ published CS map (``tasse2016/CS/Saliency``), compute the maps of the
 configurations below on the mesh vertices and their Pearson correlation with
 the published map (one number per model and configuration):
 
-* ``cs`` — our CS with the PROTOCOL §5 parameters (K = 100, r = 0.02 R);
+* ``cs`` — our CS with the docs/PROTOCOL.md §5 parameters (K = 100, r = 0.02 R);
 * ``cs_k500`` — our CS with K = 500, the default of the authors' program;
 * ``ps``, ``ls``, ``rs`` — the other baselines, which should correlate with
   the published CS more than random does;

@@ -1,7 +1,7 @@
 """The study behind SCS's defaults: the paper's open readings, scored, timed and shaken.
 
 Each *reading* is a set of SCS parameters (:data:`READINGS`): the first
-build, each open reading of PROTOCOL §1 alone (``atom_norm``,
+build, each open reading of docs/PROTOCOL.md §1 alone (``atom_norm``,
 ``feature_scaling``, ``radius_rule``), their combinations, and the
 neighbourhood scale, which the study found to matter most. CS and PW are the
 references. For every configuration the study measures:

@@ -193,7 +193,7 @@ class ShapeGeometry:
         return self._once(key, lambda: effective_radii(self.points, float(radius), int(k_min)))
 
     def radius_neighbourhoods(self, radius: float, k_min: int = 8) -> Neighbourhoods:
-        """Every point's ball of radius :meth:`effective_radii` (PROTOCOL §1 step 1)."""
+        """Every point's ball of radius :meth:`effective_radii` (docs/PROTOCOL.md §1 step 1)."""
         key = ("radius_neighbourhoods", float(radius), int(k_min))
         return self._once(key, lambda: ball_neighbourhoods(
             self.points, self.effective_radii(radius, k_min)))

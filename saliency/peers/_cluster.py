@@ -89,13 +89,13 @@ class ClusterSaliency(SaliencyMethod):
     Parameters
     ----------
     n_clusters : int
-        Desired number of clusters, ``K = 100`` (PROTOCOL §5). The authors'
+        Desired number of clusters, ``K = 100`` (docs/PROTOCOL.md §5). The authors'
         program defaults to 500, and 500 reproduces their published maps
         better (median correlation 0.98 against 0.95 for 100, see
         ``reports/cs_vs_published``).
     radius : float
         Neighbourhood radius as a fraction of the bounding radius ``R``,
-        ``0.02`` (PROTOCOL §5).
+        ``0.02`` (docs/PROTOCOL.md §5).
     fpfh_importance : float
         Weight of the FPFH term in the clustering (the authors' program: 2).
     distribution_weight : float

@@ -3,7 +3,7 @@
 Guo, Wang & Xue, *Point-wise saliency detection on 3D point clouds via
 covariance descriptors*, The Visual Computer, 2018. No topology is used.
 The paper's text was not available here; this follows the description in
-PROTOCOL §5 and marks every guess [choice]:
+docs/PROTOCOL.md §5 and marks every guess [choice]:
 
 1. **Neighbourhoods**: the ``k = 16`` nearest neighbours of each point (plus
    the point itself).

@@ -2,7 +2,7 @@
 
 Extended in TPAMI 38(12), 2016. No public code exists, and the paper's text
 was not found with the search tool (pages, docs and code corpora), so this
-follows PROTOCOL §5's reconstruction notes and the structure of LS
+follows docs/PROTOCOL.md §5's reconstruction notes and the structure of LS
 (:mod:`saliency.peers._shtrom`, Shtrom et al. 2013, the paper's point-set
 descendant); every detail they do not fix is a **[choice]**, with its reason.
 

@@ -3,7 +3,7 @@
 Liu et al., *Mesh saliency detection via double absorbing Markov chain in
 feature space*, The Visual Computer (2016). No public code, and no text of the paper was
 found here (the search tool's stored pages hold none of it): this is built
-from the abstract's outline as PROTOCOL §5 and the seed's review recall it,
+from the abstract's outline as docs/PROTOCOL.md §5 and the seed's review recall it,
 on Tao et al. 2015's patches and descriptors, and every step is a
 [choice] unless marked (outline; see also ``docs/SEED_METHODS.md``):
 

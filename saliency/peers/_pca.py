@@ -6,7 +6,7 @@ axis of all the model's descriptors (centred, as the authors'
 ``reduceDimension`` does); the saliency is the absolute value of that
 coordinate, min-max normalised. The authors' code negates the coordinate
 instead; its sign is that of an arbitrary SVD vector, so the absolute value
-(PROTOCOL §5) is the reproducible form: points far from the typical
+(docs/PROTOCOL.md §5) is the reproducible form: points far from the typical
 descriptor, on either side, are salient.
 """
 
@@ -30,7 +30,7 @@ class PcaSaliency(SaliencyMethod):
     ----------
     radius : float
         FPFH radius as a fraction of the bounding radius ``R``, 0.01
-        (PROTOCOL §5).
+        (docs/PROTOCOL.md §5).
     absolute_features : bool
         Absolute pair features in the FPFH, as in the authors' code (True).
     """

@@ -19,7 +19,7 @@ After Goferman et al.'s context-aware image saliency, carried to FPFH:
   points at the low scale; ``A(p_i) = D_low(f) exp(-|p_i - f|^2 / (2
   sigma^2))``, ``f`` the nearest focus, so that points near distinct regions
   are salient too.
-* ``S = (D_low + D_high) / 2 + A / 2`` (PROTOCOL §5), min-max normalised.
+* ``S = (D_low + D_high) / 2 + A / 2`` (docs/PROTOCOL.md §5), min-max normalised.
 
 **[choice]** The reference set of each distinctness is a seeded random
 sample of ``n_reference`` points, which keeps the cost linear in N (the
@@ -50,7 +50,7 @@ class ShtromSaliency(SaliencyMethod):
     Parameters
     ----------
     radius_low, radius_high : float
-        FPFH radii as fractions of ``R``: 0.01 and 0.1 (PROTOCOL §5).
+        FPFH radii as fractions of ``R``: 0.01 and 0.1 (docs/PROTOCOL.md §5).
     n_reference : int
         Size of the seeded random reference set (and of the subsample the
         high scale is computed on), 1024.
@@ -59,7 +59,7 @@ class ShtromSaliency(SaliencyMethod):
     alpha : float
         Spatial weight of the dissimilarity, 3.
     foci_fraction : float
-        Share of most distinct points taken as foci, 0.2 (PROTOCOL §5).
+        Share of most distinct points taken as foci, 0.2 (docs/PROTOCOL.md §5).
     sigma : float
         Width of the association fall-off, fraction of ``R``, 0.1.
     absolute_features : bool

@@ -11,7 +11,7 @@ salient. Steps, as implemented here:
    simplified by uniform-grid vertex clustering
    (:func:`saliency.geometry.cluster_simplify`) to about that many.
 2. **Spectrum.** ``L φ = λ M φ`` with the cotangent Laplacian and its
-   lumped mass (``laplacian="cotangent"``, PROTOCOL §5) or, as in Song's
+   lumped mass (``laplacian="cotangent"``, docs/PROTOCOL.md §5) or, as in Song's
    eq. 1, the graph Laplacian with weights ``1 / |v_i - v_j|²``
    (``laplacian="inverse_distance"``, ``M = I``). The ``n_eigen = 200``
    lowest eigenpairs [choice] (``None``: all of them): a dense solver when
@@ -39,7 +39,7 @@ salient. Steps, as implemented here:
    salient than its body.
 5. **To the input mesh** [choice]. Every input vertex takes the value of
    its cluster, then the map is Gaussian-smoothed over the input vertices
-   with ``σ = max(ε, ℓ / 2)``, ``ε = 0.004 R`` (PROTOCOL §5) and ``ℓ`` the
+   with ``σ = max(ε, ℓ / 2)``, ``ε = 0.004 R`` (docs/PROTOCOL.md §5) and ``ℓ`` the
    mean edge length of the simplified mesh (0 without simplification),
    which removes the blocks left by clustering. Min–max normalised.
 
@@ -212,11 +212,11 @@ class SpectralSaliency(SaliencyMethod):
     ----------
     epsilon : float
         Smallest smoothing scale of the map on the input mesh, as a fraction
-        of the bounding radius ``R`` (PROTOCOL §5: 0.004).
+        of the bounding radius ``R`` (docs/PROTOCOL.md §5: 0.004).
     n : int
         Taps of the moving average over the log-Laplacian spectrum (9).
     laplacian : {"cotangent", "inverse_distance"}
-        Operator whose spectrum is analysed (PROTOCOL §5: cotangent; Song's
+        Operator whose spectrum is analysed (docs/PROTOCOL.md §5: cotangent; Song's
         eq. 1 uses the inverse squared edge length weights).
     max_vertices : int
         Meshes with more vertices are simplified by vertex clustering to

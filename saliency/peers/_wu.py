@@ -3,7 +3,7 @@
 Wu et al., *Mesh saliency with global rarity*, Graphical Models 75(5),
 2013. No public code, and no text of the paper was found here
 (the search tool's stored pages hold none of it): this is built from the
-outline PROTOCOL §5 recalls (marked "outline"), and every other detail is a
+outline docs/PROTOCOL.md §5 recalls (marked "outline"), and every other detail is a
 [choice] (see also ``docs/SEED_METHODS.md``):
 
 1. **Per-vertex descriptors** of Zernike coefficients of local height maps

@@ -1,4 +1,4 @@
-"""SCS, the paper's method (Leal et al., DYNA 2019; PROTOCOL §1), one private module per step.
+"""SCS, the paper's method (Leal et al., DYNA 2019; docs/PROTOCOL.md §1), one module per step.
 
 * ``_features``: per-channel scaling and the global-rarity term ``d`` (step 2);
 * ``_adaptive_radius``: the optional density-and-curvature radius rule (step 1);

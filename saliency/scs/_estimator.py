@@ -1,4 +1,4 @@
-"""SCS: point-cloud saliency by local sparse coding (Leal et al., DYNA 2019; PROTOCOL §1).
+"""SCS: point-cloud saliency by local sparse coding (Leal et al., DYNA 2019; docs/PROTOCOL.md §1).
 
 Each point's neighbourhood descriptor is sparse-coded over the descriptors of
 its surrounding neighbourhoods; the neighbourhood is salient when that code
@@ -184,7 +184,7 @@ class NeighbourhoodChunks:
             yield start, stop, hoods
 
     def accumulate(self, values: np.ndarray, mode: str = "sum") -> np.ndarray:
-        """Point saliency from neighbourhood saliency (PROTOCOL §1 step 6).
+        """Point saliency from neighbourhood saliency (docs/PROTOCOL.md §1 step 6).
 
         Parameters
         ----------
@@ -267,7 +267,7 @@ def unit_rows(values: np.ndarray) -> np.ndarray:
 
 
 class SparseCodingSaliency(SaliencyMethod):
-    """SCS, the paper's method, on any point cloud (PROTOCOL §1).
+    """SCS, the paper's method, on any point cloud (docs/PROTOCOL.md §1).
 
     Parameters (**[choice]** = the paper is silent)
     ----------
@@ -276,7 +276,7 @@ class SparseCodingSaliency(SaliencyMethod):
     ``reports/scs_readings/`` (``python -m benchmarks.studies.scs_readings``): unit-L2
     coding of min–max scaled features over neighbourhoods of at least 30
     points, the most stable reading under the paper's Fig. 9 noise within
-    1.5x the first build's cost. The first build, PROTOCOL §1 read literally,
+    1.5x the first build's cost. The first build, docs/PROTOCOL.md §1 read literally,
     is ``radius_rule="knn_floor", radius=0.02, k_min=8,
     feature_scaling="raw", atom_norm="none"``
     (:data:`benchmarks.studies.scs_readings.FIRST_BUILD`). ``lam`` and ``fusion``
@@ -288,7 +288,7 @@ class SparseCodingSaliency(SaliencyMethod):
         them). Neighbourhood radii are a fraction of ``R`` either way.
     radius_rule : {"knn_floor", "adaptive"}
         **[choice]** How each neighbourhood's radius ``r_i`` is set.
-        ``"knn_floor"`` (PROTOCOL §1 step 1, the first build):
+        ``"knn_floor"`` (docs/PROTOCOL.md §1 step 1, the first build):
         ``r_i = max(radius, distance to the k_min-th nearest)``.
         ``"adaptive"``: from noise, density and curvature after Mitra,
         Nguyen & Guibas 2004 (:mod:`saliency.scs._adaptive_radius`), between the
@@ -448,7 +448,7 @@ class SparseCodingSaliency(SaliencyMethod):
 
     # ---------------------------------------------------------------- pipeline
     def _dictionaries(self, points: np.ndarray, params: dict[str, Any]) -> _Dictionaries:
-        """Steps 0–3 of PROTOCOL §1: everything the codes need."""
+        """Steps 0–3 of docs/PROTOCOL.md §1: everything the codes need."""
         k_min = int(params["k_min"])
         if len(points) < k_min + 1:
             raise ValueError(

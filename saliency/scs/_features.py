@@ -1,4 +1,4 @@
-"""The 5-D per-point features of SCS and the neighbourhood descriptors (PROTOCOL §1 step 2).
+"""The 5-D per-point features of SCS and the neighbourhood descriptors (docs/PROTOCOL.md §1 step 2).
 
 ``F_j = (nx, ny, nz, K, d)``: the oriented PCA normal, the quadric Gaussian
 curvature and the global-rarity term ``d`` (eqs. 6–7); a neighbourhood's
@@ -26,7 +26,7 @@ def scale_channels(values: np.ndarray, mode: str) -> np.ndarray:
     ----------
     values : (N,) or (N, C) float array
     mode : {"raw", "minmax", "rank", "standard"}
-        ``"raw"``: unchanged (PROTOCOL §1). ``"minmax"``: each column
+        ``"raw"``: unchanged (docs/PROTOCOL.md §1). ``"minmax"``: each column
         to [0, 1] (a constant column becomes 0). ``"rank"``: each column
         replaced by its (tie-averaged) rank, divided by ``N - 1`` (to [0, 1]).
         ``"standard"``: each column z-scored, ``(v - mean) / std`` with the

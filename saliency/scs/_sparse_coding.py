@@ -41,7 +41,7 @@ from saliency.geometry import cholesky_solve, over_row_blocks, stacked_over_row_
 
 SOLVERS = ("batched", "lars", "spams")
 
-# |α_k| above this times max_j |α_j| counts as a non-zero (S_M = |α|₀), PROTOCOL §1 step 5
+# |α_k| above this times max_j |α_j| counts as a non-zero (S_M = |α|₀), docs/PROTOCOL.md §1 step 5
 NONZERO_TOLERANCE = 1e-6
 
 

@@ -1,4 +1,4 @@
-"""Surrounding neighbourhoods from tangent-plane rays (PROTOCOL §1 step 3, the paper's §3.4.2).
+"""Surrounding neighbourhoods from tangent-plane rays (docs/PROTOCOL.md §1 step 3; paper §3.4.2).
 
 For a neighbourhood ``N(p_i)`` with PCA frame (normal, two tangents) and
 radius ``r_i``: project its points onto the tangent plane through ``p_i``,

@@ -1,4 +1,4 @@
-"""Where the rays of SCS's surrounding neighbourhoods start (PROTOCOL §1 step 3)."""
+"""Where the rays of SCS's surrounding neighbourhoods start (docs/PROTOCOL.md §1 step 3)."""
 
 from __future__ import annotations
 
