@@ -43,6 +43,12 @@ is a cluster saliency equal for all clusters: the map is constant, 0
 everywhere after min–max normalisation (:func:`saliency.base.minmax`), and
 scores chance. :meth:`ClusterSaliency._compute` returns that constant map
 explicitly rather than through the 0/0.
+
+Its inner loops are numba kernels over blocks of rows in threads, like
+SCS's: the cluster adjacency is one grid ball scan (:func:`cluster_adjacency`),
+and the point-to-cluster weights take each bin for all of a point's clusters
+at once (vector lanes) and are normalised in place as scipy's diagonal
+products would be, bit for bit.
 """
 
 from __future__ import annotations
@@ -83,13 +89,13 @@ class ClusterSaliency(SaliencyMethod):
     Parameters
     ----------
     n_clusters : int
-        Desired number of clusters, ``K = 100`` (PROTOCOL §5). The authors'
+        Desired number of clusters, ``K = 100`` (docs/PROTOCOL.md §5). The authors'
         program defaults to 500, and 500 reproduces their published maps
         better (median correlation 0.98 against 0.95 for 100, see
         ``reports/cs_vs_published``).
     radius : float
         Neighbourhood radius as a fraction of the bounding radius ``R``,
-        ``0.02`` (PROTOCOL §5).
+        ``0.02`` (docs/PROTOCOL.md §5).
     fpfh_importance : float
         Weight of the FPFH term in the clustering (the authors' program: 2).
     distribution_weight : float
