@@ -3,7 +3,9 @@ and the MIT/Tübingen benchmark's on a surface (CC, SIM, KLD, IG, AUC-Judd, EMD)
 
 Plain functions over numpy arrays; a metric never knows which method made
 a map. :func:`score` (the protocol, PROTOCOL §3) and :func:`score_metrics`
-(any named set) are what the runner calls per model; the others are the
+(any named set) are what the runner calls per model, through a scoring
+:class:`Protocol` (:mod:`metrics.protocols`: pcsal's ``mit`` by default, or
+a paper's own: ``meshmamba``, ``3dva``, ``pysaliency``); the others are the
 building blocks. The distribution metrics weigh vertices by area by
 default (:func:`vertex_weights`); shuffled AUC and a centre-bias baseline
 need a frame shared by all stimuli and are not defined on shapes (see
@@ -19,6 +21,7 @@ from metrics.histogram import match_histogram, reference_histogram
 from metrics.human import human_one_vs_all
 from metrics.lcc import lcc
 from metrics.nss import nss, nss_per_participant
+from metrics.protocols import DEFAULT_PROTOCOL, PROTOCOL_NAMES, PROTOCOLS, Protocol, get_protocol
 from metrics.score import (
     DISTRIBUTION_METRICS,
     LOWER_IS_BETTER,
@@ -34,15 +37,19 @@ from metrics.stability import STABILITY_KEYS, map_stability, values_at_points, v
 from metrics.surface import WEIGHTINGS, surface_area, vertex_weights
 
 __all__ = [
+    "DEFAULT_PROTOCOL",
     "DISTRIBUTION_METRICS",
     "EPSILON",
     "LOWER_IS_BETTER",
     "METRIC_NAMES",
+    "PROTOCOLS",
     "PROTOCOL_METRICS",
+    "PROTOCOL_NAMES",
     "SCORE_KEYS",
     "STABILITY_KEYS",
     "WEIGHTINGS",
     "EmdSupport",
+    "Protocol",
     "auc_borji",
     "auc_exact",
     "auc_judd",
@@ -53,6 +60,7 @@ __all__ = [
     "emd_support",
     "farthest_point_samples",
     "geodesic_gaussians",
+    "get_protocol",
     "human_one_vs_all",
     "ig",
     "kld",
