@@ -32,41 +32,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from metrics.domains import face_values_to_vertices  # the one copy; exported here too
 from saliency.geometry import triangle_areas, vertex_areas
 
 POSITIVE_MASS = 0.05
 """Default fraction of the ground-truth mass the derived positives hold."""
-
-
-def face_values_to_vertices(
-    vertices: np.ndarray, triangles: np.ndarray, triangle_face: np.ndarray,
-    face_values: np.ndarray,
-) -> np.ndarray:
-    """Per-face values onto the vertices, area-weighted over each vertex's triangles.
-
-    Parameters
-    ----------
-    vertices : (V, 3) float array
-    triangles : (T, 3) int array
-    triangle_face : (T,) int array
-        The face each triangle comes from (:class:`datasets.io.PolygonMesh`).
-    face_values : (F,) float array
-        One value per face, in file order.
-
-    Returns
-    -------
-    (V,) float64 array
-        ``Σ_{t ∋ i} A_t q_{face(t)} / Σ_{t ∋ i} A_t`` (see the module
-        docstring); 0 for a vertex in no triangle or only in zero-area ones.
-    """
-    triangles = np.asarray(triangles, dtype=np.int64)
-    per_triangle = np.asarray(face_values, dtype=np.float64)[np.asarray(triangle_face)]
-    areas = triangle_areas(vertices, triangles)
-    n_vertices = len(vertices)
-    weighted = np.bincount(triangles.ravel(), weights=np.repeat(areas * per_triangle, 3),
-                           minlength=n_vertices)
-    total = np.bincount(triangles.ravel(), weights=np.repeat(areas, 3), minlength=n_vertices)
-    return np.divide(weighted, total, out=np.zeros(n_vertices), where=total > 0)
 
 
 def vertex_masses(vertices: np.ndarray, triangles: np.ndarray | None,

@@ -68,6 +68,10 @@ class DerivedDataset(Dataset):
     def published_not_applicable(self) -> str | None:
         return getattr(self.base, "published_not_applicable", None)
 
+    @property
+    def split_leakage(self) -> str | None:
+        return getattr(self.base, "split_leakage", None)
+
     def checksum(self) -> str:
         """Hash of the base dataset's checksum and :meth:`derivation`."""
         digest = hashlib.sha256(f"{self.base.checksum()}|{self.derivation()}".encode())

@@ -15,8 +15,10 @@ path under ``Maps/`` and ``Fixations/``.
   vertex (in file order), F values per face (the file's faces, in file
   order: a polygon counts once). Per-face values go to the vertices by
   area-weighted averaging (:func:`datasets.continuous.face_values_to_vertices`,
-  which says why). Any other count is an error naming the file and both
-  counts, and so is V == F (the two cannot be told apart).
+  which says why), and are kept per face too (:attr:`~datasets.model.Model.face_truth`,
+  scored as they are by a per-face protocol, ``--protocol meshmamba``). Any
+  other count is an error naming the file and both counts, and so is V == F
+  (the two cannot be told apart).
 * **Values** are a density: finite and >= 0, not all 0; kept as they are
   (no rescaling: the distribution metrics normalise, and the protocol's
   LCC and reference histogram are unchanged by scale).
@@ -283,9 +285,11 @@ class MapsDataset(Dataset):
         mesh = read_polygon_mesh(mesh_path)
         values = read_map_values(map_path)
         truth = vertex_values(mesh, values, mesh_path, map_path)
+        per_face = len(values) != len(mesh.vertices)  # vertex_values checked it is n_faces
         return Model(
             id=str(model_id), class_name=class_name, vertices=mesh.vertices,
-            faces=mesh.triangles, ground_truth=truth,
+            faces=mesh.triangles, ground_truth=truth, triangle_face=mesh.triangle_face,
+            face_truth=values if per_face else None,
             positive_vertices=positives_or_derived(str(model_id), map_path, mesh, truth,
                                                    fixations, self.positive_mass),
         )  # fmt: skip

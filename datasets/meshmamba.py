@@ -21,7 +21,10 @@ Per model:
   value (:func:`datasets.io.read_polygon_mesh` keeps the face of each
   triangle);
 * ground truth: the per-face values area-averaged onto the vertices
-  (:func:`datasets.continuous.face_values_to_vertices`);
+  (:func:`datasets.continuous.face_values_to_vertices`), and the per-face
+  values themselves as :attr:`~datasets.model.Model.face_truth`, which
+  ``--protocol meshmamba`` scores without any averaging (Mesh Mamba's own
+  numbers: per face, in the OBJ's face order);
 * positives: none are shipped (fixations are aggregated into the maps), so
   they are derived: the vertices holding the top ``positive_mass`` (5 %) of
   the map's mass (:func:`datasets.continuous.top_mass_vertices`), stated in
@@ -148,10 +151,12 @@ class MeshMambaDataset(Dataset):
     def load(self, model_id: str) -> Model:
         class_name, obj, csv = self._entry(model_id)
         mesh = read_polygon_mesh(obj)
-        truth = vertex_values(mesh, read_map_values(csv, upper=1.0), obj, csv, per="face")
+        face_truth = read_map_values(csv, upper=1.0)
+        truth = vertex_values(mesh, face_truth, obj, csv, per="face")
         return Model(
             id=str(model_id), class_name=class_name, vertices=mesh.vertices,
-            faces=mesh.triangles, ground_truth=truth,
+            faces=mesh.triangles, ground_truth=truth, triangle_face=mesh.triangle_face,
+            face_truth=face_truth,
             positive_vertices=positives_or_derived(str(model_id), csv, mesh, truth, None,
                                                    self.positive_mass),
         )  # fmt: skip

@@ -73,6 +73,20 @@ class Model:
     normals : (V, 3) float64 array or None
         Unit normals shipped with the data (gaze), over the vertices, for
         methods that want them; methods estimate their own by default.
+    triangle_face : (F,) int64 array or None
+        The file's face (0-based, file order) each of ``faces``' triangles
+        comes from, when polygons were split or a per-face map is shipped;
+        None: each triangle is a face.
+    face_truth : (n_faces,) float64 array or None
+        The ground truth per face as shipped (Mesh Mamba, ``maps:`` per face),
+        for per-face protocols (:mod:`metrics.domains`); ``ground_truth`` is
+        its area-weighted average onto the vertices.
+    scored_vertices : (V,) bool array or None
+        The vertices a protocol scores (a 3DVA view's visible ones, SAL3D's
+        matched ones); None: all.
+    subject_maps : list of (V,) float64 arrays, or None
+        Each participant's own continuous map (3DVA's per-subject maps), for
+        the human baselines under a map protocol.
     to_vertices : callable
         ``(N,) point map -> (V,) vertex map``; the identity (checking the
         length) when omitted, i.e. when points are the vertices.
@@ -95,6 +109,10 @@ class Model:
     participants: list[np.ndarray] | None = None
     positive_vertices: np.ndarray | None = None
     normals: np.ndarray | None = None
+    triangle_face: np.ndarray | None = None
+    face_truth: np.ndarray | None = None
+    scored_vertices: np.ndarray | None = None
+    subject_maps: list[np.ndarray] | None = None
     to_vertices: Callable[[np.ndarray], np.ndarray] | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
@@ -133,6 +151,17 @@ class Model:
                     f"model {self.id}: normals have shape {self.normals.shape} but the model "
                     f"has {len(self.vertices)} vertices"
                 )
+        self._check_per_face()
+        if self.scored_vertices is not None:
+            self.scored_vertices = np.asarray(self.scored_vertices, dtype=bool)
+            if self.scored_vertices.shape != (len(self.vertices),):
+                raise ValueError(f"model {self.id}: scored_vertices has shape "
+                                 f"{self.scored_vertices.shape}, expected ({len(self.vertices)},)")
+        if self.subject_maps is not None:
+            self.subject_maps = [np.asarray(m, dtype=np.float64) for m in self.subject_maps]
+            if any(m.shape != (len(self.vertices),) for m in self.subject_maps):
+                raise ValueError(f"model {self.id}: every subject map needs one value per "
+                                 f"vertex ({len(self.vertices)})")
         if self.participants is not None and self.positive_vertices is not None:
             raise ValueError(
                 f"model {self.id}: give participants or positive_vertices, not both"
@@ -152,9 +181,28 @@ class Model:
                     f"0..{len(self.vertices) - 1}"
                 )
 
+    def _check_per_face(self) -> None:
+        if self.triangle_face is not None:
+            self.triangle_face = np.asarray(self.triangle_face, dtype=np.int64)
+            if self.faces is None or self.triangle_face.shape != (len(self.faces),):
+                raise ValueError(f"model {self.id}: triangle_face needs one entry per triangle "
+                                 f"of faces, got shape {self.triangle_face.shape}")
+        if self.face_truth is not None:
+            self.face_truth = np.asarray(self.face_truth, dtype=np.float64)
+            if self.face_truth.shape != (self.n_faces,):
+                raise ValueError(f"model {self.id}: face_truth has shape "
+                                 f"{self.face_truth.shape}, but the model has {self.n_faces} faces")
+
     @property
     def n_vertices(self) -> int:
         return len(self.vertices)
+
+    @property
+    def n_faces(self) -> int:
+        """Faces as the file counts them (a polygon once); 0 for a point cloud."""
+        from metrics.domains import n_faces_of
+
+        return n_faces_of(self)
 
     @property
     def positives(self) -> np.ndarray | None:
@@ -236,6 +284,9 @@ class Dataset:
     published_not_applicable: str | None = None
     """Why published SHREC 2007 scores do not compare with this dataset's, even when its
     classes are SHREC's (another ground truth), or None."""
+    split_leakage: str | None = None
+    """Where the dataset's published train/test split overlaps, and what the published
+    protocol chose on its test set (``datasets check`` and the report warn), or None."""
 
     def __len__(self) -> int:
         return len(self.ids)

@@ -199,6 +199,10 @@ class PointOptionsDataset(Dataset):
     def published_not_applicable(self) -> str | None:
         return self.base.published_not_applicable
 
+    @property
+    def split_leakage(self) -> str | None:
+        return self.base.split_leakage
+
     def checksum(self) -> str:
         """Hash of the base dataset's checksum and the options (points derive from both)."""
         digest = hashlib.sha256(f"{self.base.checksum()}|{self.options!r}".encode())

@@ -60,6 +60,7 @@ from typing import Any, Literal
 import numpy as np
 
 from metrics.distribution import EPSILON
+from metrics.domains import Per, domain_maps
 from metrics.score import DISTRIBUTION_METRICS, METRIC_NAMES, parse_metrics, score_metrics
 from metrics.surface import Weighting, as_surface, vertex_weights
 from metrics.validation import as_map, check_same_length
@@ -155,6 +156,30 @@ class Protocol:
     def needs_fixations(self, names: Iterable[str]) -> bool:
         """Whether any of ``names`` needs fixated vertices."""
         return any(name in self.fixation_metrics for name in names)
+
+    def score_model(self, model: Any, prediction: np.ndarray, names: Iterable[str], *,
+                    per: Per | None = None, **options: Any) -> dict[str, float]:
+        """:meth:`score` of a prediction on a :class:`~datasets.model.Model`.
+
+        The prediction and the model's ground truth are put on :attr:`domain`
+        (:func:`metrics.domains.domain_maps`: a per-face protocol scores the
+        model's ``face_truth`` as shipped); the model gives the mesh, the
+        positives, its ``scored_vertices`` and its participants.
+
+        Parameters
+        ----------
+        model : Model
+        prediction : (V,) or (F,) float array
+        names : iterable of str
+        per : {"vertices", "faces"}, optional
+            What ``prediction`` is over (None: told by its length).
+        **options
+            As :meth:`score`.
+        """
+        values, truth = domain_maps(self.domain, model, prediction, per)
+        scored = model.scored_vertices if self.domain == "vertices" else None
+        return self.score(values, truth, names, mesh=model, positives=model.positives,
+                          scored=scored, participants=model.participants, **options)
 
     def score(self, prediction: np.ndarray, truth: np.ndarray, names: Iterable[str], *,
               mesh: Any = None, positives: np.ndarray | Sequence[int] | None = None,

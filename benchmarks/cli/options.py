@@ -87,32 +87,66 @@ def add_execution_options(
     group.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def add_protocol_option(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """``--protocol``: whose scoring (:mod:`metrics.protocols`; default ``mit``, pcsal's own)."""
+    from metrics.protocols import DEFAULT_PROTOCOL, PROTOCOL_NAMES
+
+    parser.add_argument(
+        "--protocol", choices=PROTOCOL_NAMES, default=DEFAULT_PROTOCOL,
+        help="scoring protocol: mit (default: pcsal's area-weighted scoring, Tasse et al.'s "
+             "AUC/NSS/LCC and the MIT metrics on the surface), meshmamba (Mesh Mamba's per-face "
+             "CC/SIM/KLD), 3dva (3DVA's visible-vertex LCC/AUC, best of 4 smoothings), "
+             "pysaliency (pysaliency's CC/SIM/KLD on the values); README, Protocols",
+    )
+
+
 def add_metric_options(parser: argparse.ArgumentParser) -> None:
-    """``--metrics`` and ``--weighting``: what a run scores (default the protocol's three)."""
+    """``--protocol``, ``--metrics`` and ``--weighting``: what a run scores and how."""
     from metrics import METRIC_NAMES, PROTOCOL_METRICS, WEIGHTINGS
 
     group = parser.add_argument_group("metrics")
+    add_protocol_option(group)
     group.add_argument(
-        "--metrics", metavar="NAMES", default=",".join(PROTOCOL_METRICS),
+        "--metrics", metavar="NAMES",
         help=f"comma-separated metrics ({', '.join(METRIC_NAMES)}; default "
-             f"{','.join(PROTOCOL_METRICS)}: Tasse et al.'s, every key of their score); the "
-             "distribution metrics need a continuous ground truth; emd needs pcsal[emd]",
+             f"{','.join(PROTOCOL_METRICS)} under mit, Tasse et al.'s, every key of their score; "
+             "under another protocol, every metric it defines); the distribution metrics need "
+             "a continuous ground truth; emd needs pcsal[emd]",
     )
     group.add_argument(
-        "--weighting", choices=WEIGHTINGS, default="area",
-        help="vertex weights of the distribution metrics: area (default) or uniform "
+        "--weighting", choices=WEIGHTINGS,
+        help="mit only: vertex weights of the distribution metrics, area (default) or uniform "
              "(the MIT/pysaliency formula on the vertex values)",
     )
 
 
-def metric_options(args: argparse.Namespace) -> dict[str, Any]:
-    """``run_benchmark``'s ``metric_names`` and ``weighting`` from :func:`add_metric_options`."""
-    from metrics import PROTOCOL_METRICS, parse_metrics
+def protocol_weighting(args: argparse.Namespace) -> str:
+    """``--weighting`` (default area), refused with a protocol that fixes its own weights.
 
-    names = getattr(args, "metrics", None)
+    Raises
+    ------
+    ValueError
+        ``--weighting`` given with a protocol other than ``mit``.
+    """
+    from metrics.protocols import DEFAULT_PROTOCOL
+
+    protocol = getattr(args, "protocol", DEFAULT_PROTOCOL)
+    weighting = getattr(args, "weighting", None)
+    if weighting is not None and protocol != DEFAULT_PROTOCOL:
+        raise ValueError(f"--weighting: protocol {protocol} fixes its own weights (only mit "
+                         "takes --weighting)")
+    return weighting or "area"
+
+
+def metric_options(args: argparse.Namespace) -> dict[str, Any]:
+    """``run_benchmark``'s ``metric_names``, ``weighting`` and ``protocol`` from
+    :func:`add_metric_options` (no ``--metrics``: the protocol's own)."""
+    from metrics.protocols import DEFAULT_PROTOCOL
+
     return {
-        "metric_names": PROTOCOL_METRICS if names is None else parse_metrics(names),
-        "weighting": getattr(args, "weighting", "area"),
+        "metric_names": getattr(args, "metrics", None),
+        "weighting": protocol_weighting(args),
+        "protocol": getattr(args, "protocol", DEFAULT_PROTOCOL),
     }
 
 

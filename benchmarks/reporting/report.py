@@ -34,6 +34,7 @@ from benchmarks.reporting.tables import (
 from benchmarks.runs.runner import LoadedRun, load_run
 from datasets.io import atomic_write
 from datasets.io.storage import portable_path_text
+from metrics.protocols import get_protocol
 
 DEFAULT_FUSION_LAM = 0.9
 MAX_GROUPED_BARS = 10  # more methods per class (a sweep) make an unreadable bar chart
@@ -85,6 +86,12 @@ def _is_sweep(run: LoadedRun) -> bool:
         return False
 
 
+def protocol_label(run: LoadedRun) -> str:
+    """``protocol <name>`` of the run's scoring (:mod:`metrics.protocols`; ``mit`` when the
+    manifest names none): every table header of the report carries it."""
+    return f"protocol {run.manifest.get('scoring', {}).get('protocol', 'mit')}"
+
+
 def _distribution_section(run: LoadedRun, summary, names: list[str], out: Path,
                           figures: Path) -> list[str]:
     """Bars and per-class tables of the distribution metrics the run scored (none: no lines)."""
@@ -96,7 +103,8 @@ def _distribution_section(run: LoadedRun, summary, names: list[str], out: Path,
                if weighting == "area" else
                "every vertex weighted the same (the MIT/pysaliency formulas on vertex values)")
     plots.plot_metric_bars(summary, figures / "distribution", metrics=tuple(names))
-    lines = ["## Distribution metrics (MIT/Tübingen benchmark)", "",
+    label = protocol_label(run)
+    lines = [f"## Distribution metrics (MIT/Tübingen benchmark; {label})", "",
              f"{', '.join(plots.METRIC_NAMES.get(m, m).split(' (')[0] for m in names)} "
              "of the raw maps "
              f"(no histogram matching) against the continuous ground truth, {weighed}; "
@@ -105,7 +113,7 @@ def _distribution_section(run: LoadedRun, summary, names: list[str], out: Path,
     for name in names:
         table = table1(run, name, published=False)
         write_table(table.formatted(), out / f"table1_{name}",
-                    title=f"{name} per class: {run.name}", notes=table.notes(),
+                    title=f"{name} per class ({label}): {run.name}", notes=table.notes(),
                     csv_table=table.flat())
         stem = f"table1_{name}"
         lines.append(f"* {plots.METRIC_NAMES.get(name, name)} per class: "
@@ -148,6 +156,7 @@ def write_report(
     figures.mkdir(parents=True, exist_ok=True)
     manifest = run.manifest
     dataset = manifest["dataset"]
+    label = protocol_label(run)
     spec = portable_path_text(dataset["spec"])
     description = portable_path_text(" ".join(dataset["description"].split()))
     lines = [
@@ -156,6 +165,7 @@ def write_report(
         f"* dataset: `{spec}` — {description} (checksum "
         f"`{dataset['checksum']}`), {len(run.model_ids)} models",
         f"* methods: {', '.join(f'`{m}`' for m in run.methods)}",
+        f"* scoring: {label} ({get_protocol(label.split()[-1]).paper})",
         f"* pcsal {manifest.get('pcsal_version')}, commit `{manifest.get('git_commit')}`, "
         f"seed {manifest.get('seed')}",
         f"* started {manifest.get('started')}, finished {manifest.get('finished')}",
@@ -164,6 +174,8 @@ def write_report(
         lines.append(f"* human baseline (HS): not available ({dataset['no_human_baseline']})")
     if dataset.get("derived_positives"):
         lines.append(f"* positives derived, not observed: {dataset['derived_positives']}")
+    if dataset.get("split_leakage"):
+        lines.append(f"* **leakage warning**: {dataset['split_leakage']}")
     lines.append("")
 
     if (run.results["status"] == "unscored").any():
@@ -171,15 +183,15 @@ def write_report(
     agreement = map_agreement(run)
     if not agreement.empty:
         write_table(agreement, out / "map_agreement",
-                    title=f"Agreement between maps: {run.name}")
+                    title=f"Agreement between maps ({label}): {run.name}")
         lines += ["## Agreement between maps", "",
                   "Median over models of the Pearson correlation between two methods' maps.",
                   "", markdown_table(agreement),
                   "[map_agreement.md](map_agreement.md) · [map_agreement.csv](map_agreement.csv)",
                   ""]
     summary = summary_table(run)
-    write_table(summary, out / "summary", title=f"Summary: {run.name}")
-    lines += ["## Scores per method", "", markdown_table(summary),
+    write_table(summary, out / "summary", title=f"Summary ({label}): {run.name}")
+    lines += [f"## Scores per method ({label})", "", markdown_table(summary),
               "[summary.md](summary.md) · [summary.csv](summary.csv)", ""]
     if manifest.get("compile_seconds"):
         lines += [f"Compiling the methods' numba kernels took {manifest['compile_seconds']:.1f} s "
@@ -195,15 +207,16 @@ def write_report(
     bars = [m for m in ("nss", "lcc") if m in present]
     if bars:
         plots.plot_metric_bars(summary, figures / "nss_lcc", metrics=tuple(bars))
-        lines += ["## NSS and LCC (Fig. 10)", "", "![NSS and LCC](figures/nss_lcc.png)", ""]
+        lines += [f"## NSS and LCC (Fig. 10; {label})", "",
+                  "![NSS and LCC](figures/nss_lcc.png)", ""]
     lines += _distribution_section(run, summary, [m for m in present
                                                   if m not in HEADLINE_METRICS], out, figures)
 
     if "auc" in present:
         table = table1(run, "auc", published=published)
-        write_table(table.formatted(), out / "table1", title=f"Table 1: {run.name}",
+        write_table(table.formatted(), out / "table1", title=f"Table 1 ({label}): {run.name}",
                     notes=table.notes(), csv_table=table.flat())
-        lines += ["## Table 1: AUC per class", "", markdown_table(table.formatted()),
+        lines += [f"## Table 1: AUC per class ({label})", "", markdown_table(table.formatted()),
                   *[f"* {note}" for note in table.notes()], "",
                   "[table1.md](table1.md) · [table1.csv](table1.csv)", ""]
         if len(run.methods) <= MAX_GROUPED_BARS:
@@ -225,9 +238,10 @@ def write_report(
         for metric in present:
             sweeps[metric] = sweep_scores(run, metric)
             grid = sweep_table(run, metric)
-            write_table(grid, out / f"sweep_{metric}", title=f"{metric.upper()}: λ x fusion")
+            write_table(grid, out / f"sweep_{metric}",
+                        title=f"{metric.upper()}: λ x fusion ({label})")
             plots.plot_sweep(sweeps[metric], figures / f"sweep_{metric}", metric=metric)
-            lines += [f"### {metric.upper()}", "", markdown_table(grid),
+            lines += [f"### {metric.upper()} ({label})", "", markdown_table(grid),
                       f"![{metric} vs λ](figures/sweep_{metric}.png)", ""]
         plots.plot_fusion(sweeps, figures / "fusion", at=DEFAULT_FUSION_LAM)
         lines += ["### Fusion operators", "", "![fusion operators](figures/fusion.png)", ""]

@@ -108,6 +108,7 @@ def build_manifest(
             "no_human_baseline": dataset.no_human_baseline,
             "derived_positives": dataset.derived_positives,
             "published_not_applicable": dataset.published_not_applicable,
+            "split_leakage": dataset.split_leakage,
         },
         "model_ids": list(model_ids),
         "methods": methods,

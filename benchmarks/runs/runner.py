@@ -44,6 +44,8 @@ from benchmarks.runs.specs import GOLD, HUMAN, MethodSpec
 from benchmarks.runs.warm_up import warm_up, warm_up_in_workers
 from datasets.io import InputError, atomic_write, read_val
 from datasets.model import Dataset, Model
+from metrics.domains import face_values_to_vertices, n_faces_of, triangle_faces
+from metrics.protocols import DEFAULT_PROTOCOL, PROTOCOLS, Protocol, get_protocol
 from metrics.surface import WEIGHTINGS, Weighting
 from saliency import METHODS, SaliencyMethod, make_method
 from saliency.geometry import ShapeGeometry
@@ -75,7 +77,8 @@ class ModelTask:
     ``reference`` is None for a dataset without ground truth: maps are then
     computed and stored but not scored. ``metrics``: names from
     :data:`metrics.METRIC_NAMES`; ``weighting``: the distribution metrics'
-    vertex weights.
+    vertex weights; ``scoring_protocol``: how they are scored
+    (:mod:`metrics.protocols`).
     """
 
     dataset: Dataset
@@ -87,6 +90,7 @@ class ModelTask:
     cache_enabled: bool
     metrics: tuple[str, ...] = metrics.PROTOCOL_METRICS
     weighting: Weighting = "area"
+    scoring_protocol: Protocol = PROTOCOLS[DEFAULT_PROTOCOL]
 
     @property
     def distribution_metrics(self) -> tuple[str, ...]:
@@ -226,19 +230,17 @@ def _human_scores(model: Model, task: ModelTask, cache: MapCache,
 
 
 def _score_rows(
-    model: Model, spec: MethodSpec, vertex_map: np.ndarray, task: ModelTask, seconds: float,
+    model: Model, spec: MethodSpec, prediction: np.ndarray, task: ModelTask, seconds: float,
     cached: bool, emd: Callable[[], metrics.EmdSupport | None],
-    areas: Callable[[], np.ndarray | None],
+    areas: Callable[[], np.ndarray | None], per: str = "vertices",
 ) -> list[dict[str, Any]]:
-    scores = metrics.score_metrics(
-        vertex_map,
-        model.ground_truth,
-        model.positives,
+    scores = task.scoring_protocol.score_model(
         model,
+        prediction,
         task.metrics,
+        per=per,
         weighting=task.weighting,
         reference=task.reference,
-        participants=model.participants,
         seed=task.seed,
         emd=emd(),
         areas=areas(),
@@ -289,7 +291,8 @@ def evaluate_model(task: ModelTask) -> ModelOutcome:
         lambda: metrics.emd_support(model, seed=task.seed) if "emd" in task.metrics else None)
     areas = functools.cache(
         lambda: metrics.vertex_weights(model, task.weighting)
-        if task.distribution_metrics else None)
+        if task.distribution_metrics and task.scoring_protocol.name == DEFAULT_PROTOCOL
+        else None)
     for group in by_method.values():
         point_maps.update(_method_point_maps(model, group, task.seed, cache, geometry))
 
@@ -305,8 +308,12 @@ def evaluate_model(task: ModelTask) -> ModelOutcome:
                     for key, value in scores.items()
                 )
                 continue
+            per = "vertices"
             if spec.kind == "file":
-                vertex_map = read_val(spec.directory / f"{model.id}.val", model.n_vertices)
+                prediction = _file_prediction(spec.directory / f"{model.id}.val", model, task)
+                per = "faces" if len(prediction) != model.n_vertices else per
+                vertex_map = prediction if per == "vertices" else face_values_to_vertices(
+                    model.vertices, model.faces, triangle_faces(model), prediction)
                 seconds, cached = time.perf_counter() - start, False
             else:
                 point_map, seconds, cached = point_maps[spec.label]
@@ -314,16 +321,30 @@ def evaluate_model(task: ModelTask) -> ModelOutcome:
                     fail(spec, point_map, seconds)
                     continue
                 vertex_map = np.asarray(model.to_vertices(point_map), dtype=np.float64)
+                prediction = vertex_map
             if task.reference is None:
                 rows.append(_row(model.id, model.class_name, spec, spec.params_json(task.seed),
                                  task.seed, "", np.nan, seconds, cached, UNSCORED))
             else:
-                rows.extend(_score_rows(model, spec, vertex_map, task, seconds, cached, emd,
-                                        areas))
+                rows.extend(_score_rows(model, spec, prediction, task, seconds, cached, emd,
+                                        areas, per))
             maps[spec.label] = vertex_map.astype(np.float32)
         except Exception as exc:
             fail(spec, exc, time.perf_counter() - start)
     return ModelOutcome(model.id, rows, maps)
+
+
+def _file_prediction(path: Path, model: Model, task: ModelTask) -> np.ndarray:
+    """A ``file:`` map: one value per vertex or, under a per-face protocol, per face (a face
+    count equal to the vertex count is read as faces there)."""
+    if task.scoring_protocol.domain != "faces":
+        return read_val(path, model.n_vertices)
+    values = read_val(path)
+    if len(values) not in (model.n_vertices, n_faces_of(model)):
+        raise InputError(f"{path}: {len(values)} values, but model {model.id} has "
+                         f"{n_faces_of(model)} faces and {model.n_vertices} vertices (protocol "
+                         f"{task.scoring_protocol.name} scores one value per face)")
+    return values
 
 
 # ----------------------------------------------------------------------------- run folder
@@ -404,7 +425,7 @@ def write_results(run_dir: Path, results: pd.DataFrame) -> list[Path]:
 
 
 def _check_specs(dataset: Dataset, specs: Sequence[MethodSpec], first: Model,
-                 model_ids: Sequence[str]) -> None:
+                 model_ids: Sequence[str], protocol: Protocol) -> None:
     for spec in specs:
         if spec.kind == "file":
             missing = [i for i in model_ids if not (spec.directory / f"{i}.val").is_file()]
@@ -414,6 +435,9 @@ def _check_specs(dataset: Dataset, specs: Sequence[MethodSpec], first: Model,
                     f"method file:{spec.name}: {spec.directory} has no .val map for "
                     f"{len(missing)} of {len(model_ids)} models: {shown}"
                 )
+        if spec.kind == "human" and protocol.name != DEFAULT_PROTOCOL and not first.subject_maps:
+            raise ValueError(f"method {spec.name}: under protocol {protocol.name} the human "
+                             "baselines need each participant's own map (subject maps)")
         if spec.kind == "human" and dataset.no_human_baseline:
             raise ValueError(f"method {spec.name}: {dataset.no_human_baseline}")
         if spec.kind == "human" and not first.participants:
@@ -525,8 +549,9 @@ def run_benchmark(
     cache: MapCache | None = None,
     progress: bool = True,
     extra_manifest: dict[str, Any] | None = None,
-    metric_names: Sequence[str] = metrics.PROTOCOL_METRICS,
+    metric_names: Sequence[str] | None = None,
     weighting: Weighting = "area",
+    protocol: str | Protocol = DEFAULT_PROTOCOL,
 ) -> RunSummary:
     """Score ``specs`` on ``dataset`` and write the run folder.
 
@@ -561,13 +586,16 @@ def run_benchmark(
         Map cache (default: :class:`MapCache` at its default folder).
     progress : bool
         Show a tqdm bar (models done, rate, ETA).
-    metric_names : sequence of str
-        Metrics to score (:data:`metrics.METRIC_NAMES`). The default, the
-        protocol's ``auc, nss, lcc``, writes every key of :func:`metrics.score`
+    metric_names : sequence of str, optional
+        Metrics to score (those ``protocol`` defines). The default, ``mit``'s
+        ``auc, nss, lcc``, writes every key of :func:`metrics.score`
         as always; each distribution metric adds its own rows (also for ``hs``).
         Recorded in the manifest; resuming with other metrics rescores.
     weighting : {"area", "uniform"}
-        Vertex weights of the distribution metrics.
+        Vertex weights of ``mit``'s distribution metrics.
+    protocol : str or Protocol
+        The scoring protocol (:mod:`metrics.protocols`; default ``mit``),
+        recorded in the manifest's ``scoring`` when it is not the default.
 
     Returns
     -------
@@ -582,10 +610,13 @@ def run_benchmark(
         raise ValueError(f"jobs: expected a positive number or -1, got {jobs}")
     if not specs:
         raise ValueError("specs: no method to run")
-    chosen_metrics = list(metrics.parse_metrics(metric_names))
+    protocol = get_protocol(protocol)
+    chosen_metrics = list(protocol.parse_metrics(metric_names))
     if weighting not in WEIGHTINGS:
         raise ValueError(f"weighting: expected one of {', '.join(WEIGHTINGS)}, got {weighting!r}")
-    scoring = {"metrics": chosen_metrics, "weighting": weighting}
+    scoring: dict[str, Any] = {"metrics": chosen_metrics, "weighting": weighting}
+    if protocol.name != DEFAULT_PROTOCOL:  # absent for mit, so earlier runs still resume
+        scoring["protocol"] = protocol.name
     ids = list(dataset.ids)
     if model_ids is not None:
         unknown = sorted(set(model_ids) - set(ids))
@@ -601,7 +632,7 @@ def run_benchmark(
     human = [spec.name for spec in specs if spec.kind == "human"]
     if not scored and human:
         raise ValueError(f"method {human[0]}: dataset {dataset.name!r} has no ground truth")
-    _check_specs(dataset, specs, dataset.load(ids[0]), ids)
+    _check_specs(dataset, specs, dataset.load(ids[0]), ids, protocol)
     checksum = dataset.cached_checksum()
     previous = read_manifest(run_dir) if (run_dir / "manifest.json").exists() else None
     if previous is not None and previous["dataset"]["checksum"] != checksum:
@@ -654,7 +685,7 @@ def run_benchmark(
         else:
             tasks.append(ModelTask(dataset, model_id, pending, reference, seed,
                                    str(cache.root), cache.enabled, tuple(chosen_metrics),
-                                   weighting))
+                                   weighting, protocol))
     # compile the kernels once before the models (in the joblib workers, each its own
     # methods, or here for dask; later workers load them from numba's cache), and keep that
     # time out of every model's seconds; a resumed run with nothing left to compute keeps the

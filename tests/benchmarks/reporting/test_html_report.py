@@ -297,7 +297,7 @@ def test_report_page_in_a_browser(report):
         page.wait_for_function("() => window.pcsalFirstDraw", timeout=60_000)
         check_viewers(page)
 
-        table = page.locator("h2#table-1-auc-per-class ~ div.table-wrap table").first
+        table = page.locator("h2[id^=table-1-auc-per-class] ~ div.table-wrap table").first
         header = table.locator("thead th").filter(has_text=re.compile(r"^cs$"))
         column = table.locator("thead th").all_inner_texts().index("cs") + 1
 
@@ -318,7 +318,7 @@ def test_report_page_in_a_browser(report):
         assert orders[0][:-1] == orders[1][-2::-1] and sorted(orders[0]) == sorted(original)
         assert original in orders and orders[0] != orders[1]  # the rows really moved
 
-        bar = page.locator("#table-1-auc-per-class ~ .pcsal-chart rect.bar").first
+        bar = page.locator("[id^=table-1-auc-per-class] ~ .pcsal-chart rect.bar").first
         bar.hover()
         tip = page.locator(".pcsal-tip")
         assert tip.is_visible()
