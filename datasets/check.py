@@ -137,7 +137,14 @@ def check_dataset(
                "selected and face indices in range, finite values)"]  # fmt: skip
     if rows:
         summary += _summary_lines(dataset, table)
-    return DatasetCheck(table, summary, errors, list(getattr(dataset, "warnings", [])))
+    notes = [f"model {model_id}: {note}" for model_id in ids
+             if (note := getattr(dataset, "model_note", lambda _: None)(model_id))]
+    if notes:
+        summary += ["  rows and vertices matched:", *(f"    {note}" for note in notes)]
+    found = list(getattr(dataset, "warnings", []))
+    if dataset.split_leakage:
+        found.append(f"leakage: {dataset.split_leakage}")
+    return DatasetCheck(table, summary, errors, found)
 
 
 def _summary_lines(dataset: Dataset, table: pd.DataFrame) -> list[str]:

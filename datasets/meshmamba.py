@@ -89,6 +89,12 @@ class MeshMambaDataset(Dataset):
         "is no 1-vs-all human baseline"
     )
     published_not_applicable = "they are scores on other shapes, against Schelling points"
+    split_leakage = (
+        "Mesh Mamba's published split lists 100 meshes with train = rows 0-59 and test = rows "
+        "40-99, so 20 meshes (rows 40-59) are in both; and its best epoch was chosen on the "
+        "test loss. Its published test scores are therefore not held-out numbers: score a new "
+        "model on rows 60-99 only (or on a split of your own) for a fair comparison"
+    )
 
     def __init__(self, folder: str | os.PathLike, condition: str = DEFAULT_CONDITION,
                  positive_mass: float = POSITIVE_MASS) -> None:

@@ -25,6 +25,12 @@ Specs:
 ``meshmamba:PATH`` or ``meshmamba:PATH:non_texture|rgb_texture``
     Mesh Mamba's release (Zhang et al. 2025; :mod:`datasets.meshmamba`), one
     viewing condition (default ``non_texture``).
+``3dva:PATH``
+    3DVA's release (Lavoué et al. 2018; :mod:`datasets.threedva`): object x
+    view models with visibility masks, per-subject and published maps.
+``sal3d:PATH`` or ``sal3d:PATH:covered|dense``
+    SAL3D's meshes and gaze rows (:mod:`datasets.sal3d`), in the row domain
+    or on the mesh by either transfer (option ``sal3d_transfer``, ``--transfer``).
 
 Options (all adapters): ``points`` ("vertices" or "surface"), ``n_points``,
 ``noise``, ``subsample``, ``seed``, ``transfer``, ``k``
@@ -51,12 +57,16 @@ from datasets.maps import MapsDataset
 from datasets.meshmamba import CONDITIONS, MeshMambaDataset
 from datasets.model import Dataset
 from datasets.point_options import PointOptions, PointOptionsDataset
+from datasets.sal3d import TRANSFERS, Sal3dDataset
 from datasets.shrec07 import Shrec07Dataset
 from datasets.synthetic import SyntheticDataset
+from datasets.threedva import ThreeDVADataset
 
-DATASET_KINDS = ("synthetic", "shrec07", "files", "landmarks", "gaze", "maps", "meshmamba")
+DATASET_KINDS = ("synthetic", "shrec07", "files", "landmarks", "gaze", "maps", "meshmamba",
+                 "3dva", "sal3d")
 DATASET_SPECS = ("synthetic", "shrec07", "shrec07:PATH", "files:PATH", "landmarks:PATH", "gaze",
-                 "gaze:PATH", "maps:PATH", "meshmamba:PATH[:non_texture|rgb_texture]")
+                 "gaze:PATH", "maps:PATH", "meshmamba:PATH[:non_texture|rgb_texture]",
+                 "3dva:PATH", "sal3d:PATH[:covered|dense]")
 """Every form of spec :func:`get_dataset` takes, for help texts."""
 GROUND_TRUTH_CACHE = "ground_truth"
 """Folder of the data cache where built ground-truth maps are kept (landmarks)."""
@@ -137,10 +147,11 @@ def get_dataset(spec: str, **options: Any) -> Dataset:
     n_participants = options.pop("n_participants", None)
     meshes = options.pop("meshes", None)
     positive_mass = options.pop("positive_mass", None)
+    sal3d_transfer = options.pop("sal3d_transfer", None)
     allowed = set(PointOptions.__dataclass_fields__)
     unknown = sorted(set(options) - allowed)
     if unknown:
-        known = allowed | {"n_participants", "meshes", "positive_mass"}
+        known = allowed | {"n_participants", "meshes", "positive_mass", "sal3d_transfer"}
         raise ValueError(
             f"unknown dataset option(s) {', '.join(unknown)} (known: {', '.join(sorted(known))})"
         )
@@ -148,8 +159,10 @@ def get_dataset(spec: str, **options: Any) -> Dataset:
         raise ValueError("n_participants applies to the synthetic dataset only")
     if meshes is not None and kind != "landmarks":
         raise ValueError("meshes applies to the landmarks dataset only")
-    if positive_mass is not None and kind not in ("maps", "meshmamba"):
-        raise ValueError("positive_mass applies to the maps and meshmamba datasets only")
+    if positive_mass is not None and kind not in ("maps", "meshmamba", "3dva"):
+        raise ValueError("positive_mass applies to the maps, meshmamba and 3dva datasets only")
+    if sal3d_transfer is not None and kind != "sal3d":
+        raise ValueError("--transfer covered|dense (sal3d_transfer) applies to sal3d only")
     mass = {} if positive_mass is None else {"positive_mass": float(positive_mass)}
     point_options = PointOptions(**options)
 
@@ -179,6 +192,17 @@ def get_dataset(spec: str, **options: Any) -> Dataset:
         else:
             path, condition = _meshmamba_arguments(argument)
             dataset = MeshMambaDataset(path, condition, **mass)
+    elif kind == "3dva":
+        if not argument:
+            raise ValueError("3dva: give the path, as 3dva:PATH")
+        dataset = ThreeDVADataset(argument, **mass)
+    elif kind == "sal3d":
+        if not argument:
+            raise ValueError("sal3d: give the path, as sal3d:PATH[:covered|dense]")
+        path, colon, suffix = argument.rpartition(":")
+        if colon and suffix in TRANSFERS:
+            argument, sal3d_transfer = path, sal3d_transfer or suffix
+        dataset = Sal3dDataset(argument, sal3d_transfer)
     else:
         raise ValueError(
             f"unknown dataset {kind!r} in spec {spec!r} (known: {', '.join(DATASET_SPECS)})"

@@ -181,6 +181,36 @@ class Protocol:
         return self.score(values, truth, names, mesh=model, positives=model.positives,
                           scored=scored, participants=model.participants, **options)
 
+    def subject_scores(self, model: Any, names: Iterable[str], *,
+                       predictor: Literal["one", "others"] = "others") -> dict[str, float]:
+        """The human baselines from each participant's own map, averaged over participants.
+
+        For each participant ``u`` of ``model.subject_maps`` (at least two),
+        ``predictor="others"`` (the gold standard) scores the mean of the other
+        participants' maps against ``u``'s; ``"one"`` (HS) scores ``u``'s map
+        against the mean of the others'. Each score is :meth:`score` on the
+        model's ``scored_vertices``.
+
+        Raises
+        ------
+        ValueError
+            Fewer than two subject maps, or a per-face protocol.
+        """
+        maps = getattr(model, "subject_maps", None)
+        if not maps or len(maps) < 2:
+            raise ValueError(f"model {getattr(model, 'id', '')}: the human baselines need two "
+                             "or more participants' own maps")
+        if self.domain != "vertices":
+            raise ValueError(f"protocol {self.name}: subject maps are per vertex")
+        stack = np.stack(maps)
+        others = (stack.sum(axis=0)[None, :] - stack) / (len(maps) - 1)
+        per_subject = []
+        for own, rest in zip(stack, others, strict=True):
+            prediction, truth = (rest, own) if predictor == "others" else (own, rest)
+            per_subject.append(self.score(prediction, truth, names, mesh=model,
+                                          scored=model.scored_vertices))
+        return {key: float(np.mean([s[key] for s in per_subject])) for key in per_subject[0]}
+
     def score(self, prediction: np.ndarray, truth: np.ndarray, names: Iterable[str], *,
               mesh: Any = None, positives: np.ndarray | Sequence[int] | None = None,
               scored: np.ndarray | None = None, **options: Any) -> dict[str, float]:

@@ -61,7 +61,8 @@ def _info(args: argparse.Namespace) -> int:
 def _check(args: argparse.Namespace) -> int:
     from datasets.check import check_dataset
 
-    dataset = get_dataset(args.spec, meshes=args.meshes, positive_mass=args.positive_mass)
+    dataset = get_dataset(args.spec, meshes=args.meshes, positive_mass=args.positive_mass,
+                          sal3d_transfer=args.sal3d_transfer)
     model_ids = [i.strip() for i in args.models.split(",") if i.strip()] if args.models else None
     report = check_dataset(dataset, model_ids, compare_maps=not args.no_map_check)
     print(report.text())
@@ -121,6 +122,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     check.add_argument("--positive-mass", type=float, metavar="FRACTION",
                        help="maps and meshmamba: share of the ground truth's mass the derived "
                        "positives hold (default 0.05)")
+    check.add_argument("--transfer", choices=("covered", "dense"), dest="sal3d_transfer",
+                       help="sal3d only: check the mesh domain by this transfer (the matched "
+                       "counts per model)")
     check.add_argument("--models", metavar="IDS", help="comma-separated model ids (default all)")
     check.add_argument("--no-map-check", action="store_true",
                        help="skip rebuilding maps from the participants (the slow part)")

@@ -50,6 +50,10 @@ def add_dataset_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--positive-mass", type=float, metavar="FRACTION",
                        help="maps and meshmamba: share of the ground truth's mass the derived "
                        "AUC/NSS positives hold, when the data has no fixations (default 0.05)")
+    group.add_argument("--transfer", choices=("covered", "dense"), dest="sal3d_transfer",
+                       help="sal3d only: score on the mesh, rows matched to vertices within "
+                       "1e-4 (covered: matched vertices only) or each vertex its nearest row "
+                       "(dense); default: the 20,000-row domain")
     group.add_argument("--models", metavar="IDS", help="comma-separated model ids (default all)")
 
 
@@ -151,7 +155,8 @@ def metric_options(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def dataset_options(args: argparse.Namespace) -> dict[str, Any]:
-    names = ("points", "n_points", "noise", "subsample", "meshes", "positive_mass")
+    names = ("points", "n_points", "noise", "subsample", "meshes", "positive_mass",
+             "sal3d_transfer")
     return {name: getattr(args, name) for name in names if getattr(args, name) is not None}
 
 

@@ -229,6 +229,20 @@ def _human_scores(model: Model, task: ModelTask, cache: MapCache,
     return scores, seconds, False
 
 
+def _subject_map_scores(model: Model, task: ModelTask, name: str,
+                        ) -> tuple[dict[str, float], float, bool]:
+    """HS or the gold standard from each participant's own map, under a map protocol.
+
+    Returns
+    -------
+    (scores, seconds, cached): :meth:`metrics.protocols.Protocol.subject_scores`, not cached.
+    """
+    start = time.perf_counter()
+    scores = task.scoring_protocol.subject_scores(model, task.metrics,
+                                                  predictor="others" if name == GOLD else "one")
+    return scores, time.perf_counter() - start, False
+
+
 def _score_rows(
     model: Model, spec: MethodSpec, prediction: np.ndarray, task: ModelTask, seconds: float,
     cached: bool, emd: Callable[[], metrics.EmdSupport | None],
@@ -300,7 +314,10 @@ def evaluate_model(task: ModelTask) -> ModelOutcome:
         start = time.perf_counter()
         try:
             if spec.kind == "human":
-                scores, seconds, cached = _human_scores(model, task, cache, emd, spec.name)
+                scores, seconds, cached = (
+                    _human_scores(model, task, cache, emd, spec.name)
+                    if task.scoring_protocol.name == DEFAULT_PROTOCOL else
+                    _subject_map_scores(model, task, spec.name))
                 params_json = spec.params_json(task.seed)
                 rows.extend(
                     _row(model.id, model.class_name, spec, params_json, task.seed, key,
@@ -309,7 +326,10 @@ def evaluate_model(task: ModelTask) -> ModelOutcome:
                 )
                 continue
             per = "vertices"
-            if spec.kind == "file":
+            if spec.kind == "published":
+                vertex_map = prediction = task.dataset.published_map(model.id, spec.name)
+                seconds, cached = time.perf_counter() - start, False
+            elif spec.kind == "file":
                 prediction = _file_prediction(spec.directory / f"{model.id}.val", model, task)
                 per = "faces" if len(prediction) != model.n_vertices else per
                 vertex_map = prediction if per == "vertices" else face_values_to_vertices(
@@ -435,12 +455,16 @@ def _check_specs(dataset: Dataset, specs: Sequence[MethodSpec], first: Model,
                     f"method file:{spec.name}: {spec.directory} has no .val map for "
                     f"{len(missing)} of {len(model_ids)} models: {shown}"
                 )
+        shipped = getattr(dataset, "published_methods", ())
+        if spec.kind == "published" and spec.name not in shipped:
+            raise ValueError(f"method {spec.label}: dataset {dataset.name!r} ships no such map "
+                             f"(it has: {', '.join(shipped) or 'none'})")
         if spec.kind == "human" and protocol.name != DEFAULT_PROTOCOL and not first.subject_maps:
             raise ValueError(f"method {spec.name}: under protocol {protocol.name} the human "
                              "baselines need each participant's own map (subject maps)")
         if spec.kind == "human" and dataset.no_human_baseline:
             raise ValueError(f"method {spec.name}: {dataset.no_human_baseline}")
-        if spec.kind == "human" and not first.participants:
+        if spec.kind == "human" and protocol.name == DEFAULT_PROTOCOL and not first.participants:
             raise ValueError(
                 f"method {spec.name}: dataset {dataset.name!r} has no participants' "
                 "selections, so the human baseline cannot be computed"

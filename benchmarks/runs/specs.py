@@ -7,6 +7,8 @@ Syntax (one spec)::
     file:LABEL=DIR            precomputed vertex maps DIR/<model id>.val  file:CS=maps/cs
     hs                        the human baseline (1 vs all participants)  hs
     gold                      the gold standard (all others predict 1)    gold
+    published:NAME            a map the dataset ships for an algorithm    published:Lee_0
+                              (3dva: <Algo>_<level>, the release's own)
 
 A list of specs (``--methods``) is comma-separated; a ``KEY=VALUE`` item
 without a ``:`` continues the parameter list of the spec before it, so
@@ -36,6 +38,7 @@ HUMAN_BASELINES = (HUMAN, GOLD)
 standard (the others predict the one left out, the upper bound;
 :func:`metrics.human_one_vs_all`'s ``predictor``)."""
 FILE_PREFIX = "file:"
+PUBLISHED_PREFIX = "published:"
 
 
 @dataclass(frozen=True)
@@ -44,8 +47,9 @@ class MethodSpec:
 
     Attributes
     ----------
-    kind : {"method", "file", "human"}
-        A registered saliency method, a folder of precomputed maps, or HS.
+    kind : {"method", "file", "human", "published"}
+        A registered saliency method, a folder of precomputed maps, HS, or a
+        map the dataset ships (``dataset.published_map(id, name)``).
     name : str
         Registry name (``"scs"``), the file label (``"CS"``) or ``"hs"``.
     params : dict
@@ -65,6 +69,8 @@ class MethodSpec:
         """Canonical spec string, the ``method`` column of result tables."""
         if self.kind == "file":
             return self.name
+        if self.kind == "published":
+            return f"{PUBLISHED_PREFIX}{self.name}"
         if not self.params:
             return self.name
         items = ",".join(f"{k}={format_value(v)}" for k, v in sorted(self.params.items()))
@@ -83,6 +89,8 @@ class MethodSpec:
             return {"dir": str(self.directory)}
         if self.kind == "human":
             return {} if seed is None else {"seed": seed}
+        if self.kind == "published":
+            return {"published": self.name}
         method = make_method(self.name, **self.params)
         params = method.get_params()
         if seed is not None and "seed" in params and "seed" not in self.params:
@@ -127,6 +135,11 @@ def parse_spec(spec: str) -> MethodSpec:
         if not path.is_dir():
             raise FileNotFoundError(f"method spec {spec!r}: {path} is not a folder")
         return MethodSpec("file", label.strip(), directory=path)
+    if spec.startswith(PUBLISHED_PREFIX):
+        published = spec[len(PUBLISHED_PREFIX):].strip()
+        if not published:
+            raise ValueError(f"method spec {spec!r}: expected published:NAME")
+        return MethodSpec("published", published)
     name, _, rest = spec.partition(":")
     name = name.strip()
     params = _parse_params(spec, split_items(rest)) if rest else {}

@@ -29,7 +29,13 @@ from datasets.io.shapes import (
     read_points,
     read_polygon_mesh,
 )
-from datasets.io.storage import atomic_write, checksum_files, find_folder_holding, write_json
+from datasets.io.storage import (
+    atomic_write,
+    checksum_files,
+    child_folder,
+    find_folder_holding,
+    write_json,
+)
 
 __all__ = [
     "MESH_FORMATS",
@@ -38,6 +44,7 @@ __all__ = [
     "PolygonMesh",
     "atomic_write",
     "checksum_files",
+    "child_folder",
     "fan_triangulate",
     "find_folder_holding",
     "line_of_row",

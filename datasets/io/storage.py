@@ -70,8 +70,17 @@ def write_json(path: str | os.PathLike, data: object, **dump_options: object) ->
 
 
 
+def child_folder(folder: Path, name: str) -> Path | None:
+    """``folder``'s sub-folder called ``name`` in any letter case (exact first), or None."""
+    if (folder / name).is_dir():
+        return folder / name
+    matches = sorted(sub for sub in folder.iterdir() if sub.is_dir()
+                     and sub.name.lower() == name.lower()) if folder.is_dir() else []
+    return matches[0] if matches else None
+
+
 def find_folder_holding(folder: str | os.PathLike, marker: str, max_depth: int,
-                        what: str) -> Path:
+                        what: str, *, ignore_case: bool = False) -> Path:
     """The folder that holds the sub-folder ``marker``: ``folder`` or the only one below it.
 
     Looks in ``folder``, then its sub-folders, and so on down ``max_depth``
@@ -86,6 +95,8 @@ def find_folder_holding(folder: str | os.PathLike, marker: str, max_depth: int,
     max_depth : int
     what : str
         What ``folder`` should be, for messages (``"a SchellingData folder"``).
+    ignore_case : bool
+        Match ``marker`` in any letter case (:func:`child_folder`).
 
     Raises
     ------
@@ -97,7 +108,8 @@ def find_folder_holding(folder: str | os.PathLike, marker: str, max_depth: int,
         raise InputError(f"{folder}: no such folder (expected {what} with {marker}/)")
     level = [folder]
     for _ in range(max_depth + 1):
-        found = [candidate for candidate in level if (candidate / marker).is_dir()]
+        found = [candidate for candidate in level if (
+            child_folder(candidate, marker) if ignore_case else (candidate / marker).is_dir())]
         if len(found) == 1:
             return found[0]
         if len(found) > 1:
