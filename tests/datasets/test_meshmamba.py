@@ -251,3 +251,11 @@ def test_check_and_run_with_derived_positives(tmp_path, capsys):
     assert "top 10 % of the ground truth's mass" in run.manifest["dataset"]["derived_positives"]
     report = (tmp_path / "runs" / "m" / "report" / "index.md").read_text()
     assert "positives derived, not observed: no fixated vertices" in report
+
+
+def test_check_and_manifest_warn_of_the_published_splits_overlap(tmp_path):
+    dataset = get_dataset(f"meshmamba:{make_meshmamba(tmp_path)}")
+    report = check_dataset(dataset, compare_maps=False)
+    assert any(w.startswith("leakage:") and "20 meshes" in w and "test loss" in w
+               for w in report.warnings)
+    assert "warning: leakage:" in report.text()
