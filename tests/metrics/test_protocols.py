@@ -106,6 +106,15 @@ def reference_pysaliency(prediction, truth) -> dict[str, float]:
 # ------------------------------------------------------------------ the protocols themselves
 
 
+def scored_as_defined(name: str, prediction, truth, reference) -> dict[str, float]:
+    """The protocol's CC, SIM and KLD, each checked against ``reference``'s to 1e-9."""
+    got = get_protocol(name).score(prediction, truth, ("cc", "sim", "kld"))
+    expected = reference(prediction, truth)
+    for metric in expected:
+        assert got[metric] == pytest.approx(expected[metric], abs=1e-9), metric
+    return got
+
+
 def test_registry_names_every_protocol_and_documents_its_fields():
     assert PROTOCOL_NAMES == ("mit", "meshmamba", "3dva", "pysaliency")
     for protocol in PROTOCOLS.values():
@@ -119,10 +128,7 @@ def test_registry_names_every_protocol_and_documents_its_fields():
 
 def test_meshmamba_matches_the_float32_definition(sphere):
     _, prediction, truth, _ = sphere
-    got = get_protocol("meshmamba").score(prediction, truth, ("cc", "sim", "kld"))
-    expected = reference_meshmamba(prediction, truth)
-    for name in expected:
-        assert got[name] == pytest.approx(expected[name], abs=1e-9), name
+    got = scored_as_defined("meshmamba", prediction, truth, reference_meshmamba)
     # float32 is part of the definition: the float64 KLD is measurably another number
     p, g = prediction / prediction.sum(), truth / truth.sum()
     assert abs(np.sum(g * np.log(EPS + g / (p + EPS))) - got["kld"]) > 1e-9
@@ -171,10 +177,7 @@ def test_3dva_positives_include_ties_and_a_perfect_map_loses_only_the_closing_po
 
 def test_pysaliency_matches_its_functions_and_differs_from_mit_on_positive_maps(sphere):
     mesh, prediction, truth, _ = sphere
-    got = get_protocol("pysaliency").score(prediction, truth, ("cc", "sim", "kld"))
-    expected = reference_pysaliency(prediction, truth)
-    for name in expected:
-        assert got[name] == pytest.approx(expected[name], abs=1e-9), name
+    got = scored_as_defined("pysaliency", prediction, truth, reference_pysaliency)
     mit_sim = score_metrics(prediction, truth, [0], mesh, ("sim",), weighting="uniform")["sim"]
     assert abs(mit_sim - got["sim"]) > 1e-4  # min-max first vs only a negative minimum
     shifted = prediction - prediction.min()  # minimum 0: the two are the same number
