@@ -217,7 +217,7 @@ def test_layout_errors(tmp_path):
     (root / "Maps" / "cup.csv").unlink()
     with pytest.raises(InputError, match=r"no map for mesh\(es\) cup"):
         get_dataset(f"maps:{root}")
-    with pytest.raises(ValueError, match="positive_mass applies to the maps and meshmamba"):
+    with pytest.raises(ValueError, match="positive_mass applies to the maps, meshmamba and 3dva"):
         get_dataset("synthetic", positive_mass=0.1)
     with pytest.raises(ValueError, match="maps: give the path"):
         get_dataset("maps")
