@@ -7,8 +7,10 @@ reproduce), ``sweep_cmd``, ``reports_cmd`` (table1, plot, compare, baseline),
 A command module defines ``register(subparsers)``, which adds its parser(s)
 and sets ``func`` (a callable taking the parsed namespace and returning the
 exit code). Errors that are the user's (bad input, unknown names) are
-``ValueError`` (including :class:`datasets.io.InputError`) or
-``FileNotFoundError``: they are printed as one ``pcsal: error: ...`` line and
+``ValueError`` (including :class:`datasets.io.InputError`),
+``FileNotFoundError`` or, for an option whose optional dependency is not
+installed, :class:`benchmarks.runs.requirements.MissingDependencyError`
+(checked before any work starts): they are printed as one ``pcsal: error: ...`` line and
 exit with status 2, without a traceback.
 """
 
@@ -30,6 +32,7 @@ from benchmarks.cli import (
     sweep_cmd,
     view_cmd,
 )
+from benchmarks.runs.requirements import MissingDependencyError
 
 COMMAND_MODULES = (saliency_cmd, score_cmd, datasets_cmd, run_cmd, sweep_cmd, reports_cmd,
                    render_cmd, robustness_cmd, view_cmd)
@@ -55,7 +58,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError) as exc:
+    except (ValueError, FileNotFoundError, MissingDependencyError) as exc:
         print(f"pcsal: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

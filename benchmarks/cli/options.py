@@ -9,12 +9,15 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Sequence
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from benchmarks.reporting.history import default_history_path
 from benchmarks.runs.cache import MapCache
 from benchmarks.runs.specs import MethodSpec
+from datasets.io import check_writable
 from datasets.io.storage import cache_home
 from datasets.registry import DATASET_SPECS
 from saliency import available_methods
@@ -80,10 +83,14 @@ def add_execution_options(
                        help=f"map cache (default $PCSAL_CACHE_DIR or {cache_home()})")
     group.add_argument("--no-cache", action="store_true", help="neither read nor write the cache")
     if history:
-        group.add_argument("--history", type=Path, default=HISTORY,
-                           help=f"history file the run appends to (default {HISTORY})")
-        group.add_argument("--no-history", action="store_true",
-                           help="do not append to the history")
+        where = group.add_mutually_exclusive_group()
+        where.add_argument("--history", type=Path, nargs="?", const=HISTORY, metavar="PATH",
+                           help="append the run's scores to the committed history "
+                                f"{HISTORY} (or to PATH) instead of your own "
+                                "(default: history.csv in $PCSAL_DATA_DIR, "
+                                f"{default_history_path()})")
+        where.add_argument("--no-history", action="store_true",
+                           help="do not append to any history")
     group.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -146,17 +153,53 @@ def resolve_run(text: str, runs_dir: Path = RUNS_DIR) -> Path:
     raise FileNotFoundError(f"{text}: no such run (neither a run folder nor a run in {runs_dir})")
 
 
+def history_path(args: argparse.Namespace) -> Path | None:
+    """The history file a run appends to: none with ``--no-history``, the committed
+    ``reports/history.csv`` (or PATH) with ``--history [PATH]``, else the user's own
+    (:func:`benchmarks.reporting.history.default_history_path`), so that a run leaves a
+    clone of the repository as it was."""
+    if getattr(args, "no_history", True):
+        return None
+    return args.history if args.history is not None else default_history_path()
+
+
+def check_options(args: argparse.Namespace, specs: Sequence[MethodSpec] = ()) -> None:
+    """Fail fast: check the execution, metric and output options of ``args`` and the extras
+    that ``specs`` need, before any dataset is built or map computed.
+
+    Raises
+    ------
+    ValueError
+        A bad backend, scheduler, job count, metric or weighting; an output
+        (``--runs-dir``, the history file) that cannot be written.
+    benchmarks.runs.requirements.MissingDependencyError
+        An option needs an extra that is not installed (the message says how to install it).
+    """
+    from benchmarks.runs import requirements
+    from benchmarks.runs.runner import check_execution, check_scoring
+
+    check_execution(jobs=args.jobs, backend=args.backend, scheduler=args.scheduler)
+    if getattr(args, "metrics", None) is not None:
+        check_scoring(args.metrics, args.weighting)
+    requirements.require_for_specs(specs)
+    check_writable(args.runs_dir, "--runs-dir")
+    history = history_path(args)
+    if history is not None:
+        check_writable(history, "--history", folder=False)
+
+
 def execute(args: argparse.Namespace, specs: list[MethodSpec], name: str,
              extra_manifest: dict[str, Any] | None = None, history: bool = True,
              dataset=None):
     """Run ``specs`` with the dataset and execution options of ``args``; print the summary.
 
-    The run's lines go to the history unless ``--no-history`` or ``history=False``.
+    The run's lines go to :func:`history_path` unless ``history=False``.
     ``dataset``: the one ``args`` names, when the caller has built it already
     (``pcsal reproduce``'s runs share one, so its checksum is computed once).
     """
     from benchmarks.reporting.history import append_history
-    from benchmarks.runs.runner import load_run, run_benchmark
+    from benchmarks.runs.run_folder import OK, load_run
+    from benchmarks.runs.runner import run_benchmark
 
     options = dataset_options(args)
     dataset = dataset if dataset is not None else make_dataset(args.dataset, options)
@@ -171,15 +214,17 @@ def execute(args: argparse.Namespace, specs: list[MethodSpec], name: str,
     print(summary.describe())
     print(f"wrote {summary.run_dir} in {time.perf_counter() - start:.1f} s")
     run = load_run(summary.run_dir)
-    if history and not args.no_history and (run.results["status"] == "ok").any():
-        append_history(run, args.history)
+    history_file = history_path(args) if history else None
+    if history_file is not None and (run.results["status"] == OK).any():
+        append_history(run, history_file)
     return run, summary
 
 
 def print_summary(run) -> None:
     from benchmarks.reporting.tables import map_agreement, summary_table
+    from benchmarks.runs.run_folder import UNSCORED
 
-    if (run.results["status"] == "unscored").all():
+    if (run.results["status"] == UNSCORED).all():
         agreement = map_agreement(run)
         if not agreement.empty:
             print("agreement between maps (median per-model Pearson r):")

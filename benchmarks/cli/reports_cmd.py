@@ -7,11 +7,12 @@ import sys
 from pathlib import Path
 
 from benchmarks.cli.options import BASELINES, HISTORY, RUNS_DIR, resolve_run
+from benchmarks.reporting.history import default_history_path
 
 
 def cmd_table1(args: argparse.Namespace) -> int:
     from benchmarks.reporting.tables import table1, write_table
-    from benchmarks.runs.runner import load_run
+    from benchmarks.runs.run_folder import load_run
 
     run = load_run(resolve_run(args.run, args.runs_dir))
     table = table1(run, args.metric, published=not args.no_published)
@@ -34,7 +35,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     if args.run is None and not args.history:
         raise ValueError("plot: give a RUN, --history, or both")
     if args.history:
-        history_path = Path(args.history_file)
+        history_path = args.history_file or default_history_path()
         out = args.out or history_path.parent / "history"
         paths = plots.plot_history(read_history(history_path), out, metric=args.metric)
         print("wrote " + ", ".join(map(str, paths)))
@@ -49,10 +50,11 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     from benchmarks.reporting.compare import compare_run, read_baseline
-    from benchmarks.runs.runner import load_run
+    from benchmarks.runs.run_folder import load_run
 
+    baseline = read_baseline(args.baseline)  # a bad baseline fails before the run is read
     run = load_run(resolve_run(args.run, args.runs_dir))
-    comparison = compare_run(run, read_baseline(args.baseline), args.tolerance, args.subset)
+    comparison = compare_run(run, baseline, args.tolerance, args.subset)
     print(comparison.table.to_string(index=False, float_format=lambda v: f"{v:+.4f}"
                                      if abs(v) < 0.1 else f"{v:.4f}"))
     if comparison.passed:
@@ -65,7 +67,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_baseline(args: argparse.Namespace) -> int:
     from benchmarks.reporting.compare import make_baseline, write_baseline
-    from benchmarks.runs.runner import load_run
+    from benchmarks.runs.run_folder import load_run
 
     run = load_run(resolve_run(args.run, args.runs_dir))
     out = args.out or BASELINES / f"{run.manifest['dataset']['name']}.json"
@@ -94,7 +96,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     plot.add_argument("--qualitative", action="store_true", help="also render map grids")
     plot.add_argument("--models", metavar="IDS", help="models of the qualitative grids")
     plot.add_argument("--history", action="store_true", help="plot scores over versions")
-    plot.add_argument("--history-file", default=str(HISTORY), help=f"default {HISTORY}")
+    plot.add_argument("--history-file", type=Path, default=None, metavar="PATH",
+                      help="history to plot (default your own, the one pcsal run appends to: "
+                           f"{default_history_path()}; the committed one is {HISTORY})")
     plot.add_argument("--metric", default="auc", choices=("auc", "nss", "lcc"),
                       help="metric of the history plot (default auc)")
     plot.add_argument("--out", type=Path, metavar="STEM", help="history figure path stem")

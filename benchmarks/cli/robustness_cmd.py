@@ -10,11 +10,14 @@ from benchmarks.cli.options import (
     DATASET_HELP,
     METHODS_HELP,
     add_execution_options,
+    check_options,
     default_run_name,
+    make_dataset,
 )
 from benchmarks.runs.cache import MapCache
 from benchmarks.runs.robustness import DEFAULT_SCAN_RESOLUTION
 from benchmarks.runs.specs import parse_spec_list
+from datasets.io import check_writable
 
 DEFAULT_METHODS = "scs,rs"
 
@@ -46,8 +49,17 @@ def cmd_robustness(args: argparse.Namespace) -> int:
         depth_noise=args.depth_noise,
     )
     specs = parse_spec_list(args.methods or [DEFAULT_METHODS])
+    check_options(args, specs)
     name = args.name or default_run_name("robustness-", args.dataset)
     models = [m.strip() for m in args.models.split(",") if m.strip()] if args.models else None
+    if not args.no_report:
+        if args.report is not None:
+            check_writable(args.report, "--report")
+        if args.figure_model is not None and "noise" in plan.axes:
+            known = models if models is not None else make_dataset(args.dataset, {}).ids
+            if args.figure_model not in known:
+                raise ValueError(f"--figure-model {args.figure_model}: not one of the run's "
+                                 "models (see --models)")
     start = time.perf_counter()
     summary = run_robustness(
         args.dataset, specs, args.runs_dir / name, plan, model_ids=models, seed=args.seed,

@@ -13,6 +13,7 @@ from benchmarks.cli.options import (
     add_dataset_options,
     add_execution_options,
     add_metric_options,
+    check_options,
     dataset_options,
     default_run_name,
     execute,
@@ -31,11 +32,12 @@ from benchmarks.runs.specs import (
 from saliency import available_methods
 
 if TYPE_CHECKING:
-    from benchmarks.runs.runner import LoadedRun
+    from benchmarks.runs.run_folder import LoadedRun
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     specs = parse_spec_list(args.methods or [DEFAULT_METHODS])
+    check_options(args, specs)
     run, summary = execute(args, specs, args.name or default_run_name("", args.dataset))
     print_summary(run)
     if args.report:
@@ -85,9 +87,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         if not Path(args.data).is_dir():
             raise FileNotFoundError(f"--data {args.data}: no such folder")
         args.dataset = f"shrec07:{args.data}"
+    given = parse_spec_list(args.methods) if args.methods else []
+    check_options(args, given)  # the default methods, at their defaults, need no extra
     start = time.perf_counter()
     dataset = make_dataset(args.dataset, dataset_options(args))
-    specs = parse_spec_list(args.methods) if args.methods else reproduce_methods(dataset)
+    specs = given or reproduce_methods(dataset)
     kind = args.dataset.split(":", 1)[0]
     base = args.name or ("reproduce" if kind == "synthetic" else f"reproduce-{kind}")
     run, summary = execute(args, specs, base, dataset=dataset)

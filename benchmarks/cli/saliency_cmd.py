@@ -16,7 +16,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from datasets.io import read_points, write_colored_ply, write_val
+from benchmarks.runs.requirements import require_for_params
+from datasets.io import check_writable, read_points, write_colored_ply, write_val
 from saliency.geometry import validate_points
 from saliency.registry import METHODS, available_methods, make_method
 from saliency.scs import (
@@ -134,6 +135,11 @@ def run(args: argparse.Namespace) -> int:
             f"--method is {args.method!r} (use --param NAME=VALUE for its parameters)"
         )
     method = make_method(args.method, **{**params, **flags})
+    require_for_params(method.get_params(), f"method {args.method}")
+    output = args.output or args.input.with_suffix(".val")
+    check_writable(output, "--output", folder=False)
+    if args.ply:
+        check_writable(args.ply, "--ply", folder=False)
     points, faces = read_points(args.input)
     min_points = method.min_points
     if isinstance(method, SparseCodingSaliency):
@@ -143,7 +149,6 @@ def run(args: argparse.Namespace) -> int:
         saliency = method.compute(points, faces)
     except ValueError as exc:
         raise ValueError(f"{args.input}: {exc}") from exc
-    output = args.output or args.input.with_suffix(".val")
     write_val(output, saliency)
     if args.ply:
         write_colored_ply(args.ply, points, saliency)

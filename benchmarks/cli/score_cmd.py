@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.runs.requirements import require_for_metrics
 from datasets.io import InputError, read_pid, read_points, read_val
 from metrics import DISTRIBUTION_METRICS, METRIC_NAMES, WEIGHTINGS, parse_metrics, score_metrics
 from metrics.histogram import as_reference
@@ -92,14 +93,15 @@ def read_reference(path: Path) -> np.ndarray:
 
 
 def run(args: argparse.Namespace) -> int:
-    saliency = read_val(args.saliency)
-    truth = read_val(args.truth, n_expected=len(saliency))
-    participants = [read_pid(path, n_vertices=len(saliency)) for path in args.points]
-    reference = None if args.reference is None else read_reference(args.reference)
     try:
         names = parse_metrics(args.metrics) if args.metrics is not None else ("auc",)
     except ValueError as exc:
         raise InputError(f"--metrics: {exc}") from exc
+    require_for_metrics(names)
+    saliency = read_val(args.saliency)
+    truth = read_val(args.truth, n_expected=len(saliency))
+    participants = [read_pid(path, n_vertices=len(saliency)) for path in args.points]
+    reference = None if args.reference is None else read_reference(args.reference)
     mesh = None
     if any(name in DISTRIBUTION_METRICS for name in names):
         if args.mesh is None:
@@ -119,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
         truth,
         np.concatenate(participants),
         mesh,
-        names,
+        names=names,
         weighting=args.weighting,
         reference=reference,
         participants=participants,

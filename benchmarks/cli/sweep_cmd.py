@@ -7,6 +7,7 @@ import argparse
 from benchmarks.cli.options import (
     add_dataset_options,
     add_execution_options,
+    check_options,
     default_run_name,
     execute,
     print_summary,
@@ -40,6 +41,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     grid = sweep_grid(args)
     specs = grid_specs(args.method, grid, args.params or "")
+    check_options(args, specs)
     run, summary = execute(args, specs, args.name or default_run_name("sweep-", args.dataset),
                             extra_manifest={"sweep": {k: ",".join(v) for k, v in grid.items()}})
     print(f"report: {write_report(run)}")

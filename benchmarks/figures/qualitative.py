@@ -261,7 +261,7 @@ def qualitative_figures(
 
     Parameters
     ----------
-    runs : sequence of run objects (:class:`benchmarks.runs.runner.LoadedRun`)
+    runs : sequence of run objects (:class:`benchmarks.runs.run_folder.LoadedRun`)
         One run: columns are its methods. Several (a sweep over dataset
         options, e.g. noise): columns are each run's methods in turn.
     out_path : path
@@ -383,7 +383,7 @@ def _draw_series(columns, models, model_ids, views, out_path, heading, rows_per_
 
 def _runs_in(path: Path) -> list:
     """The run at ``path``, or the run folders directly inside it (a sweep), sorted by name."""
-    from benchmarks.runs.runner import load_run
+    from benchmarks.runs.run_folder import load_run
 
     if (path / "manifest.json").is_file():
         return [load_run(path)]

@@ -29,7 +29,7 @@ from benchmarks.cli import main
 from benchmarks.figures.headless import browser_page, chromium_path
 from benchmarks.reporting.html_report import write_html_report
 from benchmarks.reporting.report import write_report
-from benchmarks.runs.runner import load_run
+from benchmarks.runs.run_folder import load_run
 
 FIRST_DRAW_LIMIT_MS = 5_000
 HTML_SHARE_LIMIT = 0.20

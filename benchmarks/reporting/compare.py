@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from benchmarks.reporting.tables import HEADLINE_METRICS
-from benchmarks.runs.runner import LoadedRun
+from benchmarks.runs.run_folder import LoadedRun
 from datasets.io import InputError, write_json
 from metrics import LOWER_IS_BETTER
 
@@ -76,7 +76,7 @@ def read_baseline(path: str | Path) -> dict[str, Any]:
     try:
         with open(path) as handle:
             baseline = json.load(handle)
-    except json.JSONDecodeError as exc:
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: not a JSON file ({exc})") from exc
     if not isinstance(baseline, dict) or baseline.get("format") != BASELINE_FORMAT:
         raise InputError(f"{path}: not a pcsal baseline (expected format {BASELINE_FORMAT!r})")

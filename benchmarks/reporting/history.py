@@ -1,7 +1,10 @@
-"""``reports/history.csv``: one line per (run, method) with the headline scores.
+"""The history of scores: one line per (run, method) with the headline scores.
 
 Every run appends its lines, so scores can be followed across versions and
-commits (``pcsal plot --history``).
+commits (``pcsal plot --history``). A run appends to the user's own history
+(:func:`default_history_path`, in the data directory), so a first run leaves
+a clone of the repository clean; the committed ``reports/history.csv``
+changes only when asked (``pcsal run --history``).
 """
 
 from __future__ import annotations
@@ -13,10 +16,16 @@ from pathlib import Path
 import pandas as pd
 
 from benchmarks.reporting.tables import HEADLINE_METRICS, summary_table
-from benchmarks.runs.runner import LoadedRun
+from benchmarks.runs.run_folder import LoadedRun
+from datasets.io.storage import data_home
 
 HISTORY_COLUMNS = ["date", "version", "commit", "run", "dataset", "checksum", "method",
                    "models", *HEADLINE_METRICS]
+
+
+def default_history_path() -> Path:
+    """The user's history: ``history.csv`` in :func:`datasets.io.storage.data_home`."""
+    return data_home() / "history.csv"
 
 
 def history_rows(run: LoadedRun) -> pd.DataFrame:

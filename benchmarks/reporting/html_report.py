@@ -37,7 +37,7 @@ from benchmarks.reporting.figure_cache import reused_for_run
 from benchmarks.reporting.markdown_html import markdown_to_html
 from benchmarks.reporting.published import AVERAGE
 from benchmarks.reporting.tables import HEADLINE_METRICS, standard_error, table_class_order
-from benchmarks.runs.runner import OK, LoadedRun
+from benchmarks.runs.run_folder import OK, LoadedRun
 
 #: Vertices shown over all the viewers of one page (keeps ``pcsal reproduce``'s page small);
 #: each shape gets an equal share, between :data:`MIN_SHAPE_VERTICES` and the display maximum.

@@ -17,9 +17,12 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
+import pandas as pd
+
 from benchmarks.reporting import plots
 from benchmarks.reporting.figure_cache import qualitative_key, reused_files
 from benchmarks.reporting.published import published_columns
+from benchmarks.reporting.report_sections import failure_lines, header_lines
 from benchmarks.reporting.tables import (
     HEADLINE_METRICS,
     map_agreement,
@@ -31,9 +34,8 @@ from benchmarks.reporting.tables import (
     table1,
     write_table,
 )
-from benchmarks.runs.runner import LoadedRun, load_run
+from benchmarks.runs.run_folder import UNSCORED, LoadedRun, load_run
 from datasets.io import atomic_write
-from datasets.io.storage import portable_path_text
 
 DEFAULT_FUSION_LAM = 0.9
 MAX_GROUPED_BARS = 10  # more methods per class (a sweep) make an unreadable bar chart
@@ -85,8 +87,8 @@ def _is_sweep(run: LoadedRun) -> bool:
         return False
 
 
-def _distribution_section(run: LoadedRun, summary, names: list[str], out: Path,
-                          figures: Path) -> list[str]:
+def _distribution_section(run: LoadedRun, summary: pd.DataFrame, names: list[str], *,
+                          out: Path, figures: Path) -> list[str]:
     """Bars and per-class tables of the distribution metrics the run scored (none: no lines)."""
     if not names:
         return []
@@ -113,6 +115,103 @@ def _distribution_section(run: LoadedRun, summary, names: list[str], out: Path,
     return [*lines, ""]
 
 
+def _header_section(run: LoadedRun) -> list[str]:
+    """What ran (:func:`~benchmarks.reporting.report_sections.header_lines`), and a word when
+    nothing was scored."""
+    lines = header_lines(f"Benchmark report: {run.name}", run.manifest)
+    if (run.results["status"] == UNSCORED).any():
+        lines += ["**No ground truth**: maps were computed and stored, nothing was scored.", ""]
+    return lines
+
+
+def _agreement_section(run: LoadedRun, out: Path) -> list[str]:
+    """The median correlation between methods' maps (no maps: no lines)."""
+    agreement = map_agreement(run)
+    if agreement.empty:
+        return []
+    write_table(agreement, out / "map_agreement", title=f"Agreement between maps: {run.name}")
+    return ["## Agreement between maps", "",
+            "Median over models of the Pearson correlation between two methods' maps.",
+            "", markdown_table(agreement),
+            "[map_agreement.md](map_agreement.md) · [map_agreement.csv](map_agreement.csv)", ""]
+
+
+def _summary_section(run: LoadedRun, summary: pd.DataFrame, out: Path) -> list[str]:
+    """Per-method means, and the time the kernels took to compile."""
+    write_table(summary, out / "summary", title=f"Summary: {run.name}")
+    lines = ["## Scores per method", "", markdown_table(summary),
+             "[summary.md](summary.md) · [summary.csv](summary.csv)", ""]
+    if run.manifest.get("compile_seconds"):
+        lines += [f"Compiling the methods' numba kernels took "
+                  f"{run.manifest['compile_seconds']:.1f} s before the first model (not in any "
+                  "`seconds/model`).", ""]
+    return lines
+
+
+def _nss_lcc_section(summary: pd.DataFrame, present: list[str], figures: Path) -> list[str]:
+    """The bars of NSS and LCC, when scored (Fig. 10)."""
+    bars = [m for m in ("nss", "lcc") if m in present]
+    if not bars:
+        return []
+    plots.plot_metric_bars(summary, figures / "nss_lcc", metrics=tuple(bars))
+    return ["## NSS and LCC (Fig. 10)", "", "![NSS and LCC](figures/nss_lcc.png)", ""]
+
+
+def _table1_section(run: LoadedRun, out: Path, figures: Path, *, published: bool) -> list[str]:
+    """Table 1 (AUC per class) with its bars, and the published AUC when the run's data
+    has no published columns of its own."""
+    table = table1(run, "auc", published=published)
+    write_table(table.formatted(), out / "table1", title=f"Table 1: {run.name}",
+                notes=table.notes(), csv_table=table.flat())
+    lines = ["## Table 1: AUC per class", "", markdown_table(table.formatted()),
+             *[f"* {note}" for note in table.notes()], "",
+             "[table1.md](table1.md) · [table1.csv](table1.csv)", ""]
+    if len(run.methods) <= MAX_GROUPED_BARS:
+        plots.plot_auc_per_class(table, figures / "auc_per_class")
+        lines += ["![AUC per class](figures/auc_per_class.png)", ""]
+    if table.published is None and not run.manifest["dataset"].get("published_not_applicable"):
+        reference = published_columns("auc")
+        write_table(reference, out / "published_auc", title="Published AUC, SHREC 2007",
+                    notes=[PUBLISHED_NOTE])
+        lines += ["## Published reference (SHREC 2007, not this run's data)", "",
+                  PUBLISHED_NOTE, "", markdown_table(reference, "{:.2f}"),
+                  "[published_auc.md](published_auc.md) · "
+                  "[published_auc.csv](published_auc.csv)", ""]
+    return lines
+
+
+def _sweep_section(run: LoadedRun, present: list[str], out: Path, figures: Path) -> list[str]:
+    """λ x fusion grids and plots of every scored metric, and the fusion operators' plot."""
+    lines = ["## λ and fusion sweep", ""]
+    sweeps = {}
+    for metric in present:
+        sweeps[metric] = sweep_scores(run, metric)
+        grid = sweep_table(run, metric)
+        write_table(grid, out / f"sweep_{metric}", title=f"{metric.upper()}: λ x fusion")
+        plots.plot_sweep(sweeps[metric], figures / f"sweep_{metric}", metric=metric)
+        lines += [f"### {metric.upper()}", "", markdown_table(grid),
+                  f"![{metric} vs λ](figures/sweep_{metric}.png)", ""]
+    plots.plot_fusion(sweeps, figures / "fusion", at=DEFAULT_FUSION_LAM)
+    return [*lines, "### Fusion operators", "", "![fusion operators](figures/fusion.png)", ""]
+
+
+def _qualitative_section(run: LoadedRun, out: Path, figures: Path,
+                         model_ids: Sequence[str] | None) -> list[str]:
+    """The rendered grids of the run's maps."""
+    paths = qualitative_figures(run.path, figures, model_ids)
+    return ["## Qualitative maps", "",
+            *[f"![qualitative]({_relative(path, out)})" for path in paths if path.suffix == ".png"],
+            ""]
+
+
+def _links_section(links: Sequence[tuple[str, Path]], out: Path) -> list[str]:
+    """Related reports, linked relative to ``out`` (none: no lines)."""
+    if not links:
+        return []
+    return ["## See also", "",
+            *[f"* [{title}]({_relative(Path(path), out)})" for title, path in links], ""]
+
+
 def write_report(
     run: LoadedRun | str | Path,
     out_dir: str | Path | None = None,
@@ -123,6 +222,12 @@ def write_report(
     links: Sequence[tuple[str, Path]] = (),
 ) -> Path:
     """Write every table and figure of a run and an ``index.md`` linking them.
+
+    The page is its sections in order: the header and failures
+    (:mod:`benchmarks.reporting.report_sections`), map agreement, the
+    per-method summary, NSS and LCC, the distribution metrics, Table 1, the
+    sweep, the qualitative grids and the related reports; a section with
+    nothing to show is left out. An ``index.html`` is written beside it.
 
     Parameters
     ----------
@@ -146,104 +251,22 @@ def write_report(
     out = Path(out_dir) if out_dir is not None else report_index(run.path).parent
     figures = out / "figures"
     figures.mkdir(parents=True, exist_ok=True)
-    manifest = run.manifest
-    dataset = manifest["dataset"]
-    spec = portable_path_text(dataset["spec"])
-    description = portable_path_text(" ".join(dataset["description"].split()))
-    lines = [
-        f"# Benchmark report: {run.name}",
-        "",
-        f"* dataset: `{spec}` — {description} (checksum "
-        f"`{dataset['checksum']}`), {len(run.model_ids)} models",
-        f"* methods: {', '.join(f'`{m}`' for m in run.methods)}",
-        f"* pcsal {manifest.get('pcsal_version')}, commit `{manifest.get('git_commit')}`, "
-        f"seed {manifest.get('seed')}",
-        f"* started {manifest.get('started')}, finished {manifest.get('finished')}",
-    ]
-    if dataset.get("no_human_baseline"):
-        lines.append(f"* human baseline (HS): not available ({dataset['no_human_baseline']})")
-    if dataset.get("derived_positives"):
-        lines.append(f"* positives derived, not observed: {dataset['derived_positives']}")
-    lines.append("")
-
-    if (run.results["status"] == "unscored").any():
-        lines += ["**No ground truth**: maps were computed and stored, nothing was scored.", ""]
-    agreement = map_agreement(run)
-    if not agreement.empty:
-        write_table(agreement, out / "map_agreement",
-                    title=f"Agreement between maps: {run.name}")
-        lines += ["## Agreement between maps", "",
-                  "Median over models of the Pearson correlation between two methods' maps.",
-                  "", markdown_table(agreement),
-                  "[map_agreement.md](map_agreement.md) · [map_agreement.csv](map_agreement.csv)",
-                  ""]
     summary = summary_table(run)
-    write_table(summary, out / "summary", title=f"Summary: {run.name}")
-    lines += ["## Scores per method", "", markdown_table(summary),
-              "[summary.md](summary.md) · [summary.csv](summary.csv)", ""]
-    if manifest.get("compile_seconds"):
-        lines += [f"Compiling the methods' numba kernels took {manifest['compile_seconds']:.1f} s "
-                  "before the first model (not in any `seconds/model`).", ""]
-    failures = run.results[run.results["status"] == "failed"]
-    if len(failures):
-        lines += [f"**{len(failures)} failure(s)**:", ""]
-        lines += [f"* model {r.model_id} / `{r.method}`: {r.error}"
-                  for r in failures.head(30).itertuples()]
-        lines.append("")
-
     present = [m for m in run_metrics(run) if not run.scores(m).empty]
-    bars = [m for m in ("nss", "lcc") if m in present]
-    if bars:
-        plots.plot_metric_bars(summary, figures / "nss_lcc", metrics=tuple(bars))
-        lines += ["## NSS and LCC (Fig. 10)", "", "![NSS and LCC](figures/nss_lcc.png)", ""]
-    lines += _distribution_section(run, summary, [m for m in present
-                                                  if m not in HEADLINE_METRICS], out, figures)
-
-    if "auc" in present:
-        table = table1(run, "auc", published=published)
-        write_table(table.formatted(), out / "table1", title=f"Table 1: {run.name}",
-                    notes=table.notes(), csv_table=table.flat())
-        lines += ["## Table 1: AUC per class", "", markdown_table(table.formatted()),
-                  *[f"* {note}" for note in table.notes()], "",
-                  "[table1.md](table1.md) · [table1.csv](table1.csv)", ""]
-        if len(run.methods) <= MAX_GROUPED_BARS:
-            plots.plot_auc_per_class(table, figures / "auc_per_class")
-            lines += ["![AUC per class](figures/auc_per_class.png)", ""]
-
-        if table.published is None and not dataset.get("published_not_applicable"):
-            reference = published_columns("auc")
-            write_table(reference, out / "published_auc", title="Published AUC, SHREC 2007",
-                        notes=[PUBLISHED_NOTE])
-            lines += ["## Published reference (SHREC 2007, not this run's data)", "",
-                      PUBLISHED_NOTE, "", markdown_table(reference, "{:.2f}"),
-                      "[published_auc.md](published_auc.md) · "
-                      "[published_auc.csv](published_auc.csv)", ""]
-
-    if _is_sweep(run):
-        lines += ["## λ and fusion sweep", ""]
-        sweeps = {}
-        for metric in present:
-            sweeps[metric] = sweep_scores(run, metric)
-            grid = sweep_table(run, metric)
-            write_table(grid, out / f"sweep_{metric}", title=f"{metric.upper()}: λ x fusion")
-            plots.plot_sweep(sweeps[metric], figures / f"sweep_{metric}", metric=metric)
-            lines += [f"### {metric.upper()}", "", markdown_table(grid),
-                      f"![{metric} vs λ](figures/sweep_{metric}.png)", ""]
-        plots.plot_fusion(sweeps, figures / "fusion", at=DEFAULT_FUSION_LAM)
-        lines += ["### Fusion operators", "", "![fusion operators](figures/fusion.png)", ""]
-
-    if qualitative:
-        paths = qualitative_figures(run.path, figures, model_ids)
-        lines += ["## Qualitative maps", ""]
-        lines += [f"![qualitative]({_relative(path, out)})"
-                  for path in paths if path.suffix == ".png"]
-        lines.append("")
-
+    distribution = [m for m in present if m not in HEADLINE_METRICS]
+    lines = [
+        *_header_section(run),
+        *_agreement_section(run, out),
+        *_summary_section(run, summary, out),
+        *failure_lines(run.results),
+        *_nss_lcc_section(summary, present, figures),
+        *_distribution_section(run, summary, distribution, out=out, figures=figures),
+        *(_table1_section(run, out, figures, published=published) if "auc" in present else []),
+        *(_sweep_section(run, present, out, figures) if _is_sweep(run) else []),
+        *(_qualitative_section(run, out, figures, model_ids) if qualitative else []),
+        *_links_section(links, out),
+    ]
     index = out / "index.md"
-    if links:
-        lines += ["## See also", ""]
-        lines += [f"* [{title}]({_relative(Path(path), out)})" for title, path in links]
-        lines.append("")
     with atomic_write(index) as handle:
         handle.write("\n".join(lines))
     from benchmarks.reporting.html_report import write_html_report  # index.html beside it

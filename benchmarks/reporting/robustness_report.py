@@ -24,11 +24,11 @@ from benchmarks.figures.qualitative import QUALITATIVE_PANEL
 from benchmarks.figures.render import Panel, best_view, figure_size, render_grid
 from benchmarks.reporting import published
 from benchmarks.reporting.plots import MARKERS, METRIC_NAMES, PLOT_FILES, colour, subplots
+from benchmarks.reporting.report_sections import failure_lines, header_lines
 from benchmarks.reporting.tables import markdown_table, standard_error, write_table
 from benchmarks.runs.robustness import CLEAN_LEVEL, level_folder, read_robustness
-from benchmarks.runs.runner import OK, load_run
+from benchmarks.runs.run_folder import OK, load_run
 from datasets.io import atomic_write
-from datasets.io.storage import portable_path_text
 from metrics.stability import STABILITY_KEYS
 
 MEASURES = ("auc", "nss", "lcc", *STABILITY_KEYS)
@@ -150,7 +150,7 @@ def plot_axis(results: pd.DataFrame, axis: str, stem: str | Path, title: str = "
     return save_figure(figure, stem, **PLOT_FILES)
 
 
-def noise_grid(run_dir: Path, model_id: str, methods: list[str], levels: list[float],
+def noise_grid(run_dir: Path, model_id: str, *, methods: list[str], levels: list[float],
                path: Path) -> Path:
     """Fig. 9 as a grid: rows methods, columns noise levels, maps on the clean shape.
 
@@ -202,21 +202,11 @@ def write_robustness_report(run_dir: str | Path, out_dir: str | Path | None = No
     out = Path(out_dir) if out_dir is not None else run_dir / "report"
     (out / "figures").mkdir(parents=True, exist_ok=True)
     methods = list(dict.fromkeys(results["method"]))
-    dataset = manifest["dataset"]
-    spec = portable_path_text(dataset["spec"])
-    description = portable_path_text(" ".join(dataset["description"].split()))
     lines = [
-        f"# Robustness report: {run_dir.name}",
-        "",
-        f"* dataset: `{spec}` — {description}, "
-        f"{len(manifest['model_ids'])} models",
-        f"* methods: {', '.join(f'`{m}`' for m in methods)}",
-        f"* pcsal {manifest.get('pcsal_version')}, commit `{manifest.get('git_commit')}`, "
-        f"seed {manifest.get('seed')}; finished {manifest.get('finished')}",
-        f"* scans: orthographic camera, {plan['scan_resolution']} x {plan['scan_resolution']} "
-        f"rays over the bounding sphere, viewpoints on a Fibonacci sphere, depth noise "
-        f"{plan['depth_noise']:g} px" if plan.get("scans") else "",
-        "",
+        *header_lines(f"Robustness report: {run_dir.name}", manifest, extra=[
+            f"scans: orthographic camera, {plan['scan_resolution']} x {plan['scan_resolution']} "
+            "rays over the bounding sphere, viewpoints on a Fibonacci sphere, depth noise "
+            f"{plan['depth_noise']:g} px"] if plan.get("scans") else []),
         "Scores (AUC, NSS, LCC) are against the ground truth carried onto the perturbed "
         "input; stability is the Pearson / Spearman correlation of the perturbed map with "
         "the same method's clean map at corresponding points (needs no ground truth). "
@@ -224,14 +214,9 @@ def write_robustness_report(run_dir: str | Path, out_dir: str | Path | None = No
         + (" (scans and rotations: each model's mean over its views first)."
            if set(plan["axes"]) & set(POOLED_AXES) else "."),
         "",
+        *failure_lines(results, limit=5, distinct_errors=True,
+                       note=", left out of the means; first errors"),
     ]
-    failures = results[results["status"] == "failed"]
-    if len(failures):
-        lines += [f"**{len(failures)} failed (model, method, level) cases**, left out of the "
-                  "means; first errors:", ""]
-        lines += [f"* {r.axis} {r.level:g}, model {r.model_id}, {r.method}: {r.error}"
-                  for r in failures.drop_duplicates("error").head(5).itertuples()]
-        lines.append("")
     for axis in plan["axes"]:
         lines += [f"## {axis}", ""]
         stem = out / "figures" / f"{axis}"
@@ -265,12 +250,12 @@ def write_robustness_report(run_dir: str | Path, out_dir: str | Path | None = No
     if "noise" in plan["axes"]:
         levels = sorted({0.0, *map(float, plan["noise"])})
         figure_model = model_id or manifest["model_ids"][0]
-        grid = noise_grid(run_dir, figure_model, methods, levels,
-                          out / "figures" / "noise_grid.png")
+        grid = noise_grid(run_dir, figure_model, methods=methods, levels=levels,
+                          path=out / "figures" / "noise_grid.png")
         lines += ["## Maps under noise (Fig. 9)", "", f"![noise grid](figures/{grid.name})", ""]
     index = out / "index.md"
     with atomic_write(index) as handle:
-        handle.write("\n".join(line for line in lines if line is not None) + "\n")
+        handle.write("\n".join(lines) + "\n")
     from benchmarks.reporting.html_report import write_markdown_html  # index.html beside it
 
     write_markdown_html(index, f"Robustness report: {run_dir.name}")

@@ -17,7 +17,7 @@ import pandas as pd
 
 from benchmarks.reporting.figure_cache import maps_table_key, reused_for_run, reused_table
 from benchmarks.reporting.published import AVERAGE, published_columns, shrec_class_order
-from benchmarks.runs.runner import LoadedRun
+from benchmarks.runs.run_folder import FAILED, OK, LoadedRun
 from datasets.io import atomic_write
 from metrics import DISTRIBUTION_METRICS, LOWER_IS_BETTER
 
@@ -28,7 +28,7 @@ SIGNIFICANCE = 0.05
 
 def run_metrics(run: LoadedRun) -> tuple[str, ...]:
     """The metrics a report shows: the protocol's three, then each distribution metric scored."""
-    scored = set(run.results.loc[run.results["status"] == "ok", "metric"])
+    scored = set(run.results.loc[run.results["status"] == OK, "metric"])
     return HEADLINE_METRICS + tuple(m for m in DISTRIBUTION_METRICS if m in scored)
 
 
@@ -195,7 +195,8 @@ def table1(run: LoadedRun, metric: str = "auc", published: bool = True) -> Table
         note = ""
         reference_columns = published_columns(metric if metric in HEADLINE_METRICS else "auc")
         reference_columns = reference_columns.reindex(stats.index)
-    return Table1(stats, reference_columns, paper, metric, note)
+    return Table1(stats=stats, published=reference_columns, paper_method=paper, metric=metric,
+                  published_note=note)
 
 
 @reused_for_run()
@@ -218,10 +219,10 @@ def summary_table(run: LoadedRun, metrics: tuple[str, ...] | None = None) -> pd.
         grouped = scores.groupby("method")["value"]
         table[f"{metric} mean"] = grouped.mean()
         table[f"{metric} se"] = grouped.agg(standard_error)
-    done = results[results["status"] != "failed"]  # scored or, without ground truth, unscored
+    done = results[results["status"] != FAILED]  # scored or, without ground truth, unscored
     first_metric = done.drop_duplicates(["model_id", "method"])
     table["models"] = first_metric.groupby("method")["model_id"].nunique()
-    table["failures"] = results[results["status"] == "failed"].groupby("method").size()
+    table["failures"] = results[results["status"] == FAILED].groupby("method").size()
     table["seconds/model"] = first_metric.groupby("method")["seconds"].mean()
     table["models"] = table["models"].fillna(0).astype(int)
     table["failures"] = table["failures"].fillna(0).astype(int)
@@ -244,8 +245,8 @@ def map_agreement(run: LoadedRun) -> pd.DataFrame:
     Recomputed only when the run's stored maps, methods or models, or this
     code, changed since the last time (:func:`benchmarks.reporting.figure_cache.reused_table`).
     """
-    key = maps_table_key(run.path, "map_agreement", run.methods, run.model_ids,
-                         (__name__, "metrics.lcc"))
+    key = maps_table_key(run.path, "map_agreement", labels=run.methods, model_ids=run.model_ids,
+                         module_names=(__name__, "metrics.lcc"))
     return reused_table(key, lambda: _map_agreement(run))
 
 
@@ -286,7 +287,7 @@ def sweep_scores(run: LoadedRun, metric: str = "auc", row: str = "lam",
     """
     scores = run.scores(metric)
     params = run.results.loc[
-        (run.results["metric"] == metric) & (run.results["status"] == "ok"), "params"
+        (run.results["metric"] == metric) & (run.results["status"] == OK), "params"
     ].map(json.loads).reset_index(drop=True)
     keep = params.map(lambda p: row in p and column in p)
     if not keep.any():

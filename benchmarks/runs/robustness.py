@@ -44,14 +44,15 @@ import pandas as pd
 
 from benchmarks.runs.cache import MapCache
 from benchmarks.runs.manifest import build_manifest, write_manifest
-from benchmarks.runs.runner import (
+from benchmarks.runs.run_folder import (
+    FAILED,
     OK,
     RESULT_COLUMNS,
     LoadedRun,
     load_run,
-    run_benchmark,
     write_results,
 )
+from benchmarks.runs.runner import run_benchmark
 from benchmarks.runs.specs import MethodSpec
 from datasets import get_dataset
 from datasets.model import Dataset
@@ -155,7 +156,7 @@ def level_folder(axis: str, level: float) -> str:
     return "scan" if axis == "scan" else f"{axis}-{level:g}"
 
 
-def level_dataset(dataset_spec: str, axis: str, level: float, plan: RobustnessPlan,
+def level_dataset(dataset_spec: str, axis: str, level: float, *, plan: RobustnessPlan,
                   seed: int) -> tuple[Dataset, dict[str, Any]]:
     """The dataset a level runs on (for ``scan``, all K views at once) and its options.
 
@@ -220,7 +221,7 @@ def _stability_rows(clean: LoadedRun, perturbed: LoadedRun, dataset: Dataset,
     return rows
 
 
-def _level_rows(clean: LoadedRun, run: LoadedRun, dataset: Dataset, labels: Sequence[str],
+def _level_rows(clean: LoadedRun, run: LoadedRun, dataset: Dataset, *, labels: Sequence[str],
                 axis: str, level: float) -> pd.DataFrame:
     """A level's score and stability rows with ``axis`` and ``level``.
 
@@ -303,19 +304,20 @@ def run_robustness(
     ids = list(base.ids) if model_ids is None else list(model_ids)
     common = dict(seed=seed, jobs=jobs, backend=backend, scheduler=scheduler, cache=cache,
                   progress=progress)
+    # every level's dataset before the first map, so that a bad level fails at once
+    levels: dict[str, tuple[str, float, Dataset, dict[str, Any]]] = {}
+    for axis, level in plan.levels():
+        folder = level_folder(axis, level)
+        if folder not in levels and folder != CLEAN:
+            levels[folder] = (axis, level,
+                              *level_dataset(dataset_spec, axis, level, plan=plan, seed=seed))
     started = datetime.now(UTC)
     clean_summary = run_benchmark(base, specs, run_dir / "levels" / CLEAN,
                                   dataset_spec=dataset_spec, model_ids=model_ids, **common)
     clean = load_run(clean_summary.run_dir)
-    parts = [_level_rows(clean, clean, base, labels, axis, CLEAN_LEVEL[axis])
+    parts = [_level_rows(clean, clean, base, labels=labels, axis=axis, level=CLEAN_LEVEL[axis])
              for axis in plan.axes]
-    done: set[str] = {CLEAN}
-    for axis, level in plan.levels():
-        folder = level_folder(axis, level)
-        if folder in done:
-            continue
-        done.add(folder)
-        dataset, options = level_dataset(dataset_spec, axis, level, plan, seed)
+    for folder, (axis, level, dataset, options) in levels.items():
         level_ids = model_ids
         if model_ids is not None and isinstance(dataset, RangeScanDataset):
             wanted = set(model_ids)
@@ -323,7 +325,8 @@ def run_robustness(
         summary = run_benchmark(dataset, specs, run_dir / "levels" / folder,
                                 dataset_spec=dataset_spec, dataset_options=options,
                                 model_ids=level_ids, **common)
-        parts.append(_level_rows(clean, load_run(summary.run_dir), dataset, labels, axis, level))
+        parts.append(_level_rows(clean, load_run(summary.run_dir), dataset, labels=labels,
+                                 axis=axis, level=level))
     results = pd.concat(parts, ignore_index=True)
     results["run"] = run_dir.name
     write_results(run_dir, results)
@@ -335,7 +338,7 @@ def run_robustness(
     )
     manifest["finished"] = datetime.now(UTC).isoformat(timespec="seconds")
     write_manifest(run_dir, manifest)
-    return RobustnessSummary(run_dir, results, results[results["status"] == "failed"])
+    return RobustnessSummary(run_dir, results, results[results["status"] == FAILED])
 
 
 def read_robustness(run: str | Path) -> pd.DataFrame:

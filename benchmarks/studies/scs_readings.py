@@ -51,7 +51,8 @@ from joblib import Parallel, delayed
 from benchmarks.reporting.html_report import write_markdown_html
 from benchmarks.reporting.tables import markdown_table
 from benchmarks.runs.cache import MapCache, code_version
-from benchmarks.runs.runner import load_run, run_benchmark
+from benchmarks.runs.run_folder import OK, load_run
+from benchmarks.runs.runner import run_benchmark
 from benchmarks.runs.specs import parse_spec
 from benchmarks.studies.cs_vs_published import parse_ids
 from datasets import get_dataset
@@ -200,7 +201,7 @@ def measure_scores(dataset_spec: str, configs: dict[str, tuple[str, dict]], runs
                       jobs=jobs, cache=MapCache(), progress=False)
     results = load_run(run_dir).results
     labels = {spec.label: config for spec, config in zip(specs, configs, strict=True)}
-    results = results[results["status"] == "ok"].copy()
+    results = results[results["status"] == OK].copy()
     results["config"] = results["method"].map(labels)
     return results
 

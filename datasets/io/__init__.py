@@ -29,7 +29,13 @@ from datasets.io.shapes import (
     read_points,
     read_polygon_mesh,
 )
-from datasets.io.storage import atomic_write, checksum_files, find_folder_holding, write_json
+from datasets.io.storage import (
+    atomic_write,
+    check_writable,
+    checksum_files,
+    find_folder_holding,
+    write_json,
+)
 
 __all__ = [
     "MESH_FORMATS",
@@ -37,6 +43,7 @@ __all__ = [
     "InputError",
     "PolygonMesh",
     "atomic_write",
+    "check_writable",
     "checksum_files",
     "fan_triangulate",
     "find_folder_holding",

@@ -25,6 +25,44 @@ def _current_umask() -> int:
     return mask
 
 
+def check_writable(path: str | os.PathLike, what: str, *, folder: bool = True) -> Path:
+    """Check, before any work, that an output can be written where it is asked for.
+
+    Parameters
+    ----------
+    path : path-like
+        The output: a folder (``folder=True``, created when missing) or a
+        file (created or replaced, its folder created when missing).
+    what : str
+        What it is, the start of the message (``"--history"``).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    InputError
+        ``path`` is a file where a folder is asked for (or the reverse), a
+        file on the way is not a folder, or the nearest existing folder (or
+        the existing file) is not writable.
+    """
+    path = Path(path)
+    if path.exists() and path.is_dir() != folder:
+        raise InputError(f"{what} {path}: is a {'file' if folder else 'folder'}, "
+                         f"not a {'folder' if folder else 'file'}")
+    if path.exists() and not folder and not os.access(path, os.W_OK):
+        raise InputError(f"{what} {path}: the file is not writable")
+    existing = path if folder else path.parent
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise InputError(f"{what} {path}: {existing} is a file, not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise InputError(f"{what} {path}: the folder {existing} is not writable")
+    return path
+
+
 @contextlib.contextmanager
 def atomic_write(path: str | os.PathLike, mode: str = "w") -> Iterator[IO]:
     """Open a temporary file next to ``path``; rename it onto ``path`` on success.

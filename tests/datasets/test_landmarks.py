@@ -9,7 +9,8 @@ import pytest
 
 from benchmarks.reporting.tables import table1
 from benchmarks.runs.cache import MapCache
-from benchmarks.runs.runner import load_run, run_benchmark
+from benchmarks.runs.run_folder import load_run
+from benchmarks.runs.runner import run_benchmark
 from benchmarks.runs.specs import parse_spec_list
 from datasets import get_dataset
 from datasets.io import InputError

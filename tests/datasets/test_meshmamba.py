@@ -9,7 +9,7 @@ import pytest
 import trimesh
 
 from benchmarks.cli import main
-from benchmarks.runs.runner import load_run
+from benchmarks.runs.run_folder import load_run
 from datasets import get_dataset
 from datasets.check import check_dataset
 from datasets.io import InputError, read_points, read_polygon_mesh

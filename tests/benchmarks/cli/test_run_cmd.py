@@ -185,7 +185,7 @@ def test_report_names_the_data_by_a_root_the_reader_can_set(tmp_path, cli_dirs, 
 
 def _lee_maps(run_dir) -> tuple[dict, np.ndarray, np.ndarray]:
     """The stored maps of ``run_dir`` on ONE_MODEL, and Lee's map with and without suppression."""
-    from benchmarks.runs.runner import load_run
+    from benchmarks.runs.run_folder import load_run
     from datasets import get_dataset
     from saliency.peers import LeeSaliency
 
@@ -217,7 +217,7 @@ def test_a_boolean_parameter_is_read_by_its_constraint(tmp_path, cli_dirs, capsy
 
 def test_reports_written_side_by_side_are_the_ones_written_in_turn(tmp_path, cli_dirs):
     from benchmarks.cli.run_cmd import write_reports
-    from benchmarks.runs.runner import load_run
+    from benchmarks.runs.run_folder import load_run
 
     for name in ("a", "b"):
         argv = ["run", "--models", MODELS, "--methods", "rs,uniform", "--quiet", "--no-history",
@@ -239,3 +239,48 @@ def test_reports_written_side_by_side_are_the_ones_written_in_turn(tmp_path, cli
     assert {name: written(name) for name in ("a", "b")} == first
     assert "runs/a/report/index.md" not in first["a"]["index.md"].decode()
     assert "../../a/report/index.md" in first["b"]["index.md"].decode()
+
+
+@pytest.fixture
+def clone(tmp_path, monkeypatch):
+    """A copy of the repository's tracked history as a fresh clone has it, the working
+    directory there, and the user's data directory apart."""
+    from tests.support.paths import REPO
+
+    tracked = tmp_path / "clone" / "reports" / "history.csv"
+    tracked.parent.mkdir(parents=True)
+    tracked.write_bytes((REPO / "reports" / "history.csv").read_bytes())
+    monkeypatch.chdir(tmp_path / "clone")
+    monkeypatch.setenv("PCSAL_DATA_DIR", str(tmp_path / "data"))
+    monkeypatch.setenv("PCSAL_CACHE_DIR", str(tmp_path / "cache"))
+    return tracked
+
+
+@pytest.mark.parametrize("command", [
+    ["run", "--models", MODELS, "--methods", "rs"],
+    ["reproduce", "--models", ONE_MODEL, "--methods", "rs", "--no-sweep", "--no-qualitative",
+     "--jobs", "1"],
+], ids=["run", "reproduce"])
+def test_a_first_run_leaves_the_clone_clean_and_history_goes_to_the_data_directory(
+        clone, tmp_path, command):
+    before = clone.read_bytes()
+    assert main([*command, "--quiet", "--name", "first"]) == 0
+    assert clone.read_bytes() == before
+    own = read_history(tmp_path / "data" / "history.csv")
+    assert list(own["method"]) == ["rs"] and list(own["run"]) == ["first"]
+    assert main(["plot", "--history", "--out", str(tmp_path / "plot")]) == 0  # the user's own
+    assert (tmp_path / "plot.png").stat().st_size > 0
+
+
+def test_history_option_appends_to_the_committed_history_or_a_path(clone, tmp_path):
+    before = clone.read_bytes()
+    committed = len(read_history(clone))
+    argv = ["run", "--models", MODELS, "--methods", "rs", "--quiet"]
+    assert main([*argv, "--name", "asked", "--history"]) == 0
+    text = clone.read_bytes()
+    assert text.startswith(before) and len(read_history(clone)) == committed + 1
+    assert read_history(clone).iloc[-1]["run"] == "asked"
+    assert main([*argv, "--name", "elsewhere", "--history", str(tmp_path / "mine.csv")]) == 0
+    assert clone.read_bytes() == text
+    assert list(read_history(tmp_path / "mine.csv")["run"]) == ["elsewhere"]
+    assert not (tmp_path / "data" / "history.csv").exists()  # asked for: not the user's too

@@ -30,7 +30,7 @@ PANEL = (120, 120)
 
 @dataclass
 class StubRun:
-    """The part of benchmarks.runs.runner.LoadedRun that the figures use, held in memory."""
+    """The part of benchmarks.runs.run_folder.LoadedRun that the figures use, held in memory."""
 
     path: Path
     methods: list[str]

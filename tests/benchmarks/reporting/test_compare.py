@@ -9,7 +9,8 @@ import pytest
 from benchmarks.cli import main
 from benchmarks.reporting.compare import compare_run, make_baseline, read_baseline, write_baseline
 from benchmarks.runs.cache import MapCache
-from benchmarks.runs.runner import load_run, run_benchmark
+from benchmarks.runs.run_folder import load_run
+from benchmarks.runs.runner import run_benchmark
 from benchmarks.runs.specs import parse_spec_list
 from datasets.io import InputError
 from tests.support.benchmark_fixtures import TinyDataset, instrumented_methods  # noqa: F401

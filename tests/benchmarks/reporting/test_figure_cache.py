@@ -78,7 +78,7 @@ def test_reused_files_keeps_the_order_and_redraws_for_another_key(tmp_path):
 
 
 def _tiny_run(path: Path, value: float = 0.5):
-    from benchmarks.runs.runner import LoadedRun
+    from benchmarks.runs.run_folder import LoadedRun
 
     results = pd.DataFrame({"model_id": ["m1", "m2"], "method": ["scs", "scs"],
                             "metric": ["auc", "auc"], "value": [value, 0.25],

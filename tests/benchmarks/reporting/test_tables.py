@@ -20,7 +20,8 @@ from benchmarks.reporting.tables import (
     write_table,
 )
 from benchmarks.runs.cache import MapCache
-from benchmarks.runs.runner import load_run, model_file_stem, run_benchmark
+from benchmarks.runs.run_folder import load_run, model_file_stem
+from benchmarks.runs.runner import run_benchmark
 from benchmarks.runs.specs import parse_spec_list
 from tests.support.benchmark_fixtures import TinyDataset, instrumented_methods  # noqa: F401
 

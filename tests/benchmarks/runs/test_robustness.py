@@ -18,7 +18,8 @@ from benchmarks.runs.robustness import (
     read_robustness,
     run_robustness,
 )
-from benchmarks.runs.runner import load_run, run_benchmark
+from benchmarks.runs.run_folder import load_run
+from benchmarks.runs.runner import run_benchmark
 from benchmarks.runs.specs import parse_spec_list
 from datasets import get_dataset
 from metrics.stability import map_stability

@@ -11,7 +11,8 @@ import pytest
 
 import metrics
 from benchmarks.runs.cache import MapCache
-from benchmarks.runs.runner import RESULT_COLUMNS, load_run, run_benchmark
+from benchmarks.runs.run_folder import RESULT_COLUMNS, load_run
+from benchmarks.runs.runner import run_benchmark
 from benchmarks.runs.specs import parse_spec_list
 from datasets.io import InputError, write_val
 from tests.support.benchmark_fixtures import (  # noqa: F401

@@ -10,7 +10,8 @@ import pytest
 import metrics
 from benchmarks.cli import main
 from benchmarks.runs.cache import MapCache
-from benchmarks.runs.runner import DEFAULT_SCORING, run_benchmark
+from benchmarks.runs.run_folder import DEFAULT_SCORING
+from benchmarks.runs.runner import run_benchmark
 from benchmarks.runs.specs import parse_spec_list
 from tests.support.benchmark_fixtures import (  # noqa: F401
     HeightSaliency,

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from benchmarks.cli import main
-from benchmarks.runs.runner import load_run
+from benchmarks.runs.run_folder import load_run
 from datasets.io import read_val
 
 
