@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.cli.options import protocol_weighting
+from benchmarks.runs.requirements import require_for_metrics
 from datasets.io import MESH_FORMATS, InputError, read_pid, read_points, read_polygon_mesh, read_val
 from datasets.model import Model
 from metrics import DISTRIBUTION_METRICS, METRIC_NAMES, WEIGHTINGS
@@ -157,13 +158,14 @@ def _with_truth(args: argparse.Namespace, shape: Model, truth: np.ndarray) -> Mo
 
 def run(args: argparse.Namespace) -> int:
     protocol = get_protocol(args.protocol)
-    saliency = read_val(args.saliency)
-    truth = read_val(args.truth, n_expected=None if args.mesh else len(saliency))
     try:
         names = protocol.parse_metrics(args.metrics)
         weighting = protocol_weighting(args)
     except ValueError as exc:
         raise InputError(f"--metrics/--weighting: {exc}") from exc
+    require_for_metrics(names)  # before any file is read
+    saliency = read_val(args.saliency)
+    truth = read_val(args.truth, n_expected=None if args.mesh else len(saliency))
     surface_metrics = protocol.name == DEFAULT_PROTOCOL and any(
         name in DISTRIBUTION_METRICS for name in names)  # weighed by the vertex areas
     mesh_protocol = protocol.name not in (DEFAULT_PROTOCOL, "pysaliency")

@@ -32,6 +32,7 @@ from datasets.io.shapes import (
 )
 from datasets.io.storage import (
     atomic_write,
+    check_writable,
     checksum_files,
     child_folder,
     find_folder_holding,
@@ -44,6 +45,7 @@ __all__ = [
     "InputError",
     "PolygonMesh",
     "atomic_write",
+    "check_writable",
     "checksum_files",
     "child_folder",
     "fan_triangulate",

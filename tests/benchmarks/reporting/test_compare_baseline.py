@@ -12,7 +12,7 @@ import pytest
 
 from benchmarks.cli import main
 from benchmarks.reporting.compare import compare_run, read_baseline
-from benchmarks.runs.runner import load_run
+from benchmarks.runs.run_folder import load_run
 from datasets import get_dataset
 from tests.support.paths import REPO
 

@@ -20,7 +20,8 @@ from benchmarks.reporting.tables import (
     write_table,
 )
 from benchmarks.runs.cache import MapCache
-from benchmarks.runs.runner import load_run, model_file_stem, run_benchmark
+from benchmarks.runs.run_folder import load_run, model_file_stem
+from benchmarks.runs.runner import run_benchmark
 from benchmarks.runs.specs import parse_spec_list
 from tests.support.benchmark_fixtures import TinyDataset, instrumented_methods  # noqa: F401
 
@@ -238,7 +239,7 @@ def test_report_and_tables_of_the_distribution_metrics(tmp_path):
     assert "(lower is better)" in table.notes()[0]
     index = write_report(run)
     text = index.read_text()
-    assert "## Distribution metrics (MIT/Tübingen benchmark)" in text
+    assert "## Distribution metrics (MIT/Tübingen benchmark; protocol mit)" in text
     assert "vertices weighted by their area" in text
     for link in ("figures/distribution.png", "table1_cc.md", "table1_kld.csv",
                  "table1_auc_judd.md", "table1.md"):
