@@ -216,7 +216,6 @@ def check_options(args: argparse.Namespace, specs: Sequence[MethodSpec] = ()) ->
     """
     from benchmarks.runs import requirements
     from benchmarks.runs.runner import check_execution, check_scoring
-
     from metrics.protocols import get_protocol
 
     check_execution(jobs=args.jobs, backend=args.backend, scheduler=args.scheduler)
