@@ -12,7 +12,7 @@ need a frame shared by all stimuli and are not defined on shapes (see
 
 from metrics.auc import auc_borji, auc_exact, auc_judd
 from metrics.distribution import EPSILON, cc, ig, kld, sim
-from metrics.emd import EmdSupport, emd, emd_support, farthest_point_samples
+from metrics.emd import EmdSupport, emd, emd_support
 from metrics.geodesic import truncated_geodesic_distances
 from metrics.ground_truth import default_sigma, geodesic_gaussians, saliency_from_points
 from metrics.histogram import match_histogram, reference_histogram
@@ -51,7 +51,6 @@ __all__ = [
     "distribution_scores",
     "emd",
     "emd_support",
-    "farthest_point_samples",
     "geodesic_gaussians",
     "human_one_vs_all",
     "ig",

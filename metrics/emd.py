@@ -7,7 +7,8 @@ pixels as ground distance. On a surface the ground distance is the geodesic
 one, and the coarse grid is a set of farthest-point samples:
 
 1. ``n_samples`` vertices are drawn by farthest-point sampling (Euclidean,
-   starting at a vertex chosen by ``seed``);
+   :func:`saliency.geometry.farthest_point_sampling`, starting at a vertex
+   chosen by ``seed``);
 2. each vertex joins the cell of its geodesically nearest sample (one
    multi-source Dijkstra on the mesh's edge graph), and the ground distance
    between two samples is the shortest path over adjacent cells
@@ -50,6 +51,7 @@ from scipy.spatial import cKDTree
 from metrics.distribution import checked_pair, surface_distribution
 from metrics.geodesic import GRAPH_NEIGHBOURS, GeodesicMethod, truncated_geodesic_distances
 from metrics.surface import as_surface, surface_area
+from saliency.geometry import farthest_point_sampling
 
 EmdGeodesics = Literal["cells", "exact", "heat", "graph"]
 EMD_METHODS: tuple[EmdGeodesics, ...] = ("cells", "exact", "heat", "graph")
@@ -82,32 +84,6 @@ class EmdSupport:
     @property
     def n_vertices(self) -> int:
         return len(self.cells)
-
-
-def farthest_point_samples(vertices: np.ndarray, n_samples: int, seed: int = 0) -> np.ndarray:
-    """Greedy Euclidean farthest-point sampling of vertex indices.
-
-    Parameters
-    ----------
-    vertices : (V, 3) float array
-    n_samples : int
-        Capped at ``V`` (then every vertex is a sample, in FPS order).
-    seed : int
-        Chooses the first sample.
-
-    Returns
-    -------
-    (min(n_samples, V),) int64 array of vertex indices, distinct as long as the vertices
-    hold that many distinct positions (coincident vertices are sampled last).
-    """
-    count = min(int(n_samples), len(vertices))
-    chosen = np.empty(count, dtype=np.int64)
-    chosen[0] = np.random.default_rng(seed).integers(len(vertices))
-    nearest = np.sum((vertices - vertices[chosen[0]]) ** 2, axis=1)
-    for k in range(1, count):  # a loop over samples; each step is vectorised over vertices
-        chosen[k] = int(np.argmax(nearest))
-        np.minimum(nearest, np.sum((vertices - vertices[chosen[k]]) ** 2, axis=1), out=nearest)
-    return chosen
 
 
 def emd_support(
@@ -162,7 +138,10 @@ def emd_support(
     area = surface_area(vertices, faces)
     if not area > 0:
         raise ValueError(f"mesh: {len(vertices)} vertices whose surface has no area")
-    samples = farthest_point_samples(vertices, n_samples, seed)
+    # the first sample drawn by the seed; coincident vertices are sampled last
+    samples = farthest_point_sampling(
+        vertices, min(int(n_samples), len(vertices)),
+        start=int(np.random.default_rng(seed).integers(len(vertices))), stop_at_coincident=False)
     if method == "cells":
         cells, between = _cell_geodesics(vertices, faces, samples)
     else:

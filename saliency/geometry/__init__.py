@@ -13,13 +13,20 @@ method. The functions below are its kernels, usable on their own.
 * ``_mesh``: mesh operators (edges, cotangent Laplacian, mean curvature,
   Gaussian-weighted averages, vertex-clustering simplification);
 * ``_zernike``: Zernike height-map descriptors of neighbourhoods (Maximo et al. 2011);
-* ``_patches``: the surface graph, its over-segmentation into connected
+* ``_surface_graph``: the surface graph (mesh edges or symmetrised k-NN, edge
+  lengths, optionally joined into one piece);
+* ``_geodesics``: shortest paths on it (farthest-point geodesic landmarks,
+  Dijkstra in numba) and landmark MDS;
+* ``_sampling``: farthest-point sampling, and values carried back from a
+  sample by inverse-distance weighting;
+* ``_patches``: the over-segmentation of the surface graph into connected
   patches, and Laplacian smoothing on it;
 * ``_feature_graph``: k-nearest affinity graphs in a descriptor space;
 * ``_areas``: triangle, vertex and total areas, and the point-cloud estimate;
 * ``_spin_images``: Johnson & Hebert's spin images;
 * ``_small_linalg``: tiny dense algebra inside numba kernels;
-* ``_row_blocks``: row-wise kernels over blocks of rows in threads;
+* ``_row_blocks``: row-wise kernels over blocks of rows in threads, one BLAS
+  thread, side jobs;
 * ``_shape``: :class:`ShapeGeometry`.
 """
 
@@ -52,6 +59,7 @@ from saliency.geometry._fpfh import (
     pair_features,
     spfh,
 )
+from saliency.geometry._geodesics import geodesic_landmarks, landmark_mds
 from saliency.geometry._mesh import (
     SimplifiedMesh,
     cluster_simplify,
@@ -71,6 +79,8 @@ from saliency.geometry._neighbour_search import (
     floored_balls,
     in_cell_order,
     kth_neighbour_distances,
+    runs_in_reach,
+    squared_distance,
 )
 from saliency.geometry._neighbourhoods import (
     RADIUS_SLACK,
@@ -84,9 +94,6 @@ from saliency.geometry._neighbourhoods import (
 )
 from saliency.geometry._normals import neighbourhood_covariances, orient_normals, pca_frames
 from saliency.geometry._patches import (
-    edge_length_graph,
-    farthest_point_sampling,
-    knn_adjacency,
     over_segment,
     patch_adjacency,
     patch_means,
@@ -102,16 +109,20 @@ from saliency.geometry._points import (
     validate_points,
 )
 from saliency.geometry._row_blocks import (
+    SideJobs,
     kernel_threads,
+    one_blas_thread,
     over_row_blocks,
     read_only,
     row_blocks,
     stable_argsort,
     stacked_over_row_blocks,
 )
+from saliency.geometry._sampling import farthest_point_sampling, interpolate_from_sample
 from saliency.geometry._shape import SURFACE_NEIGHBOURS, ShapeGeometry
 from saliency.geometry._small_linalg import cholesky_solve, symmetric_eigen_3x3
 from saliency.geometry._spin_images import ball_spin_images, spin_images
+from saliency.geometry._surface_graph import knn_adjacency, surface_graph
 from saliency.geometry._zernike import (
     disk_cells,
     zernike_basis,
@@ -132,6 +143,7 @@ __all__ = [
     "PointGrid",
     "PointSetDescriptors",
     "ShapeGeometry",
+    "SideJobs",
     "SimplifiedMesh",
     "ball_counts",
     "ball_members",
@@ -150,7 +162,6 @@ __all__ = [
     "cotangent_laplacian",
     "density_neighbours",
     "disk_cells",
-    "edge_length_graph",
     "effective_radii",
     "estimated_point_areas",
     "estimated_surface_area",
@@ -162,17 +173,21 @@ __all__ = [
     "fpfh",
     "gaussian_weighted_average",
     "gaussian_weighted_averages",
+    "geodesic_landmarks",
     "in_cell_order",
+    "interpolate_from_sample",
     "kernel_threads",
     "knn_adjacency",
     "knn_neighbourhoods",
     "kth_neighbour_distances",
+    "landmark_mds",
     "mean_curvature",
     "mesh_edges",
     "neighbourhood_covariances",
     "neighbourhood_grid",
     "normalise_scale",
     "normalise_subhistograms",
+    "one_blas_thread",
     "orient_normals",
     "over_row_blocks",
     "over_segment",
@@ -186,13 +201,16 @@ __all__ = [
     "radius_neighbourhoods",
     "read_only",
     "row_blocks",
+    "runs_in_reach",
     "smooth_on_graph",
     "spfh",
     "spin_images",
     "spread_patch_values",
+    "squared_distance",
     "stable_argsort",
     "stacked_over_row_blocks",
     "surface_area",
+    "surface_graph",
     "symmetric_eigen_3x3",
     "triangle_areas",
     "validate_faces",

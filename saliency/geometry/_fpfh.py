@@ -36,10 +36,10 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from saliency.geometry._neighbour_search import (
-    _runs_in_reach,
-    _squared_distance,
     build_grid,
     in_cell_order,
+    runs_in_reach,
+    squared_distance,
 )
 from saliency.geometry._neighbourhoods import Neighbourhoods
 from saliency.geometry._row_blocks import kernel_threads, over_row_blocks, read_only
@@ -534,11 +534,11 @@ def _ball_totals(grid_points, keys, table, origin, dims, cell, radii, start, sto
     runs = np.empty((64, 2), np.int64)
     for p in range(start, stop):
         query = grid_points[p]
-        n_runs, runs = _runs_in_reach(query, reach, keys, table, origin, dims, cell, lo, hi,
+        n_runs, runs = runs_in_reach(query, reach, keys, table, origin, dims, cell, lo, hi,
                                       runs)
         for run in range(n_runs):
             for q in range(runs[run, 0], runs[run, 1]):
-                d2 = _squared_distance(grid_points, q, query[0], query[1], query[2])
+                d2 = squared_distance(grid_points, q, query[0], query[1], query[2])
                 for r in range(radii.shape[0]):
                     if d2 <= squared[r]:
                         totals[r] += 1

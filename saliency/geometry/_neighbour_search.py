@@ -136,7 +136,7 @@ def _cell_bounds(query, reach, origin, dims, cell, lo, hi):  # pragma: no cover 
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _runs_in_reach(query, reach, keys, table, origin, dims, cell, lo, hi,
+def runs_in_reach(query, reach, keys, table, origin, dims, cell, lo, hi,
                    runs):  # pragma: no cover - compiled
     """The grid points in the cells that the cube of half-side ``reach`` around ``query``
     overlaps, as ``(n_runs, runs)``: the points ``runs[j, 0]..runs[j, 1] - 1``, ``j < n_runs``.
@@ -147,7 +147,7 @@ def _runs_in_reach(query, reach, keys, table, origin, dims, cell, lo, hi,
     The ball scans (here, FPFH's density totals, CS's cluster adjacency,
     Wu's local contrast) visit their cells through this helper::
 
-        n_runs, runs = _runs_in_reach(query, reach, keys, table, origin, dims, cell, lo, hi, runs)
+        n_runs, runs = runs_in_reach(query, reach, keys, table, origin, dims, cell, lo, hi, runs)
         for run in range(n_runs):
             for k in range(runs[run, 0], runs[run, 1]):
                 ...
@@ -178,7 +178,7 @@ def _runs_in_reach(query, reach, keys, table, origin, dims, cell, lo, hi,
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _squared_distance(grid_points, k, x, y, z):  # pragma: no cover - compiled
+def squared_distance(grid_points, k, x, y, z):  # pragma: no cover - compiled
     """``|grid_points[k] - (x, y, z)|^2``, summed x, y, z (the order every scan uses)."""
     dx = grid_points[k, 0] - x
     dy = grid_points[k, 1] - y
@@ -198,11 +198,11 @@ def _ball_scan(grid_points, order, keys, table, origin, dims, cell, queries, rad
         r2 = radii[q] * radii[q]
         position = indptr[q]
         count = 0
-        n_runs, runs = _runs_in_reach(queries[q], radii[q], keys, table, origin, dims, cell, lo,
+        n_runs, runs = runs_in_reach(queries[q], radii[q], keys, table, origin, dims, cell, lo,
                                       hi, runs)
         for run in range(n_runs):
             for k in range(runs[run, 0], runs[run, 1]):
-                if _squared_distance(grid_points, k, queries[q, 0], queries[q, 1],
+                if squared_distance(grid_points, k, queries[q, 0], queries[q, 1],
                                      queries[q, 2]) <= r2:
                     if fill:
                         indices[position] = order[k]
@@ -400,7 +400,7 @@ def _floored_ball_scan(grid_points, order, keys, table, origin, dims, cell, quer
         q0, q1, q2 = queries[q, 0], queries[q, 1], queries[q, 2]
         settled = False
         while True:
-            n_runs, runs = _runs_in_reach(queries[q], reach, keys, table, origin, dims, cell, lo,
+            n_runs, runs = runs_in_reach(queries[q], reach, keys, table, origin, dims, cell, lo,
                                           hi, runs)
             whole_grid = True
             for a in range(3):
@@ -409,7 +409,7 @@ def _floored_ball_scan(grid_points, order, keys, table, origin, dims, cell, quer
             n = 0
             for run in range(n_runs):
                 for m in range(runs[run, 0], runs[run, 1]):
-                    dist = _squared_distance(grid_points, m, q0, q1, q2)
+                    dist = squared_distance(grid_points, m, q0, q1, q2)
                     # branch-free: kept (n advances) only within the reach
                     gathered[n] = dist
                     gathered_index[n] = m

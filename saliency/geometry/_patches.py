@@ -1,14 +1,15 @@
-"""Over-segmentation of a surface into patches, and the surface graph it grows on.
+"""Over-segmentation of a surface into patches, and smoothing on the surface graph.
 
 Tao et al. 2015 and Liu et al. 2016 start from "over-segmented patches": a
 partition of the vertices into connected regions of similar size. Here
 [choice: the papers' segmentation is not reconstructed; this is the
 simplest partition with the properties their steps rely on]:
 
-1. the **surface graph**: the mesh edges, or, on a bare point cloud, each
-   point joined to its ``k`` nearest others (symmetrised), each edge weighted
-   by its length;
-2. ``count`` **seeds** by farthest-point sampling of the positions, from the
+1. the **surface graph** (:func:`saliency.geometry.surface_graph`): the mesh
+   edges, or, on a bare point cloud, each point joined to its ``k`` nearest
+   others (symmetrised), each edge weighted by its length;
+2. ``count`` **seeds** by farthest-point sampling
+   (:func:`saliency.geometry.farthest_point_sampling`) of the positions, from the
    point farthest from the centroid (no randomness: the seeds move with the
    shape under rotation, translation, scale and a permutation of the points);
 3. each vertex joins the seed nearest along the graph (a geodesic Voronoi
@@ -23,88 +24,11 @@ the same graph (:func:`smooth_on_graph`).
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 from scipy import sparse
 from scipy.sparse import csgraph
 
-
-def knn_adjacency(neighbours: np.ndarray) -> sparse.csr_matrix:
-    """(N, N) symmetric 0/1 matrix joining each point to its nearest others.
-
-    Parameters
-    ----------
-    neighbours : (N, k) int array, the ``k`` nearest other points of each point
-    """
-    neighbours = np.asarray(neighbours, dtype=np.int64)
-    n, k = neighbours.shape
-    rows = np.repeat(np.arange(n), k)
-    cols = neighbours.ravel()
-    keep = (cols >= 0) & (cols != rows)
-    graph = sparse.csr_matrix((np.ones(int(keep.sum())), (rows[keep], cols[keep])), shape=(n, n))
-    graph = graph.maximum(graph.T).tocsr()
-    graph.data[:] = 1.0
-    return graph
-
-
-def edge_length_graph(points: np.ndarray, adjacency: sparse.spmatrix) -> sparse.csr_matrix:
-    """The adjacency with each edge weighted by its length (point units).
-
-    A zero-length edge (duplicate points) gets a length of ``1e-12`` times
-    the mean edge length, so that the graph search still sees it.
-    """
-    adjacency = sparse.csr_matrix(adjacency, dtype=np.float64)
-    rows, cols = adjacency.nonzero()
-    lengths = np.linalg.norm(points[rows] - points[cols], axis=1)
-    floor = 1e-12 * (lengths.mean() if len(lengths) else 1.0)
-    return sparse.csr_matrix((np.maximum(lengths, floor), (rows, cols)), shape=adjacency.shape)
-
-
-def farthest_point_sampling(values: np.ndarray, count: int) -> np.ndarray:
-    """Indices of ``count`` rows of ``values``, each the farthest (Euclidean) from those before.
-
-    The first is the row farthest from the mean row. Deterministic; the
-    choice follows the rows under a permutation, a rotation, a translation
-    and a uniform scale.
-
-    Parameters
-    ----------
-    values : (N, D) float array
-    count : int, 1 <= count <= N
-
-    Returns
-    -------
-    (count,) int64 array of distinct row indices (fewer when fewer distinct rows exist).
-    """
-    values = np.asarray(values, dtype=np.float64)
-    n = len(values)
-    if not 1 <= count <= n:
-        raise ValueError(f"count: expected 1 <= count <= {n} (rows), got {count}")
-    distance = np.sum((values - values.mean(axis=0)) ** 2, axis=1)
-    chosen = np.empty(count, dtype=np.int64)
-    found = _farthest_points(np.ascontiguousarray(values), distance, chosen)
-    return chosen[:found]
-
-
-@numba.njit(cache=True, nogil=True)
-def _farthest_points(values, distance, chosen):  # pragma: no cover - compiled
-    n, dims = values.shape
-    for index in range(chosen.shape[0]):
-        pick = 0
-        for i in range(n):
-            if distance[i] > distance[pick]:
-                pick = i
-        if index and distance[pick] <= 0:
-            return index
-        chosen[index] = pick
-        for i in range(n):
-            total = 0.0
-            for d in range(dims):
-                delta = values[i, d] - values[pick, d]
-                total += delta * delta
-            if index == 0 or total < distance[i]:
-                distance[i] = total
-    return chosen.shape[0]
+from saliency.geometry._sampling import farthest_point_sampling
 
 
 def over_segment(points: np.ndarray, graph: sparse.spmatrix, count: int) -> np.ndarray:
@@ -114,7 +38,7 @@ def over_segment(points: np.ndarray, graph: sparse.spmatrix, count: int) -> np.n
     ----------
     points : (N, 3) float array
     graph : (N, N) sparse matrix
-        Edge lengths of the surface graph (:func:`edge_length_graph`).
+        Edge lengths of the surface graph (:func:`saliency.geometry.surface_graph`).
     count : int
         Seeds of the farthest-point sampling, ``1 <= count <= N``; a graph
         component without a seed adds one.

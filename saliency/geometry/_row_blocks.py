@@ -11,19 +11,26 @@ fork-safe, the workqueue layer not thread-safe).
 The number of threads is numba's setting, ``numba.config.NUMBA_NUM_THREADS``:
 the usable CPUs unless the ``NUMBA_NUM_THREADS`` environment variable says
 otherwise (joblib's worker processes set it to avoid oversubscription).
+
+Two more thread helpers live here: :func:`one_blas_thread`, for the small
+dense products and eigenproblems that BLAS threads slow down, and
+:class:`SideJobs`, independent jobs on a few threads beside the caller's.
 """
 
 from __future__ import annotations
 
+import functools
 import itertools
 import os
 import threading
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import AbstractContextManager
 from typing import TypeVar
 
 import numba
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
 # fewer rows than this per block cost more in thread hand-off (~0.05 ms) than they save
 MIN_ROWS_PER_BLOCK = 2048
@@ -39,6 +46,49 @@ _executor_key: tuple[int, int] | None = None
 def kernel_threads() -> int:
     """Threads the row-wise kernels use (numba's ``NUMBA_NUM_THREADS``)."""
     return max(1, int(numba.config.NUMBA_NUM_THREADS))
+
+
+@functools.cache
+def _blas_controller() -> ThreadpoolController:
+    return ThreadpoolController()
+
+
+def one_blas_thread() -> AbstractContextManager[object]:
+    """A context in which BLAS and LAPACK run on one thread.
+
+    ``threadpool_limits(1, user_api="blas")`` without its search of the
+    loaded libraries at every call (4-15 ms a call: the controller that found
+    them is kept). For products and eigenproblems too small for BLAS threads
+    to pay: on a shared or busy machine they spend most of their time waiting
+    (10-100x slower measured on the peers' small problems).
+    """
+    return _blas_controller().limit(limits=1, user_api="blas")
+
+
+class SideJobs:
+    """Jobs run on ``threads`` pool threads, or at once in the caller when ``threads`` is 1.
+
+    Pass :func:`kernel_threads` (1 in a worker process that must not
+    oversubscribe its cores). A context manager: leaving it waits for the jobs.
+    """
+
+    def __init__(self, threads: int):
+        self._pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 else None
+
+    def submit(self, work: Callable[..., Result], *args: object) -> Future[Result]:
+        """``work(*args)``, on a pool thread or (one thread) at once."""
+        if self._pool is not None:
+            return self._pool.submit(work, *args)
+        done: Future[Result] = Future()
+        done.set_result(work(*args))
+        return done
+
+    def __enter__(self) -> SideJobs:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
 
 
 def row_blocks(rows: int, threads: int | None = None) -> list[tuple[int, int]]:

@@ -25,9 +25,10 @@ from saliency.geometry._neighbourhoods import (
     neighbourhood_grid,
 )
 from saliency.geometry._normals import edge_index_type, orient_normals, pca_frames
-from saliency.geometry._patches import edge_length_graph, knn_adjacency, over_segment
+from saliency.geometry._patches import over_segment
 from saliency.geometry._points import bounding_radius, validate_faces, validate_points
 from saliency.geometry._row_blocks import kernel_threads
+from saliency.geometry._surface_graph import knn_adjacency, surface_graph
 from saliency.geometry._zernike import zernike_descriptors
 
 T = TypeVar("T")
@@ -470,9 +471,13 @@ class ShapeGeometry:
         return self._once(("knn_adjacency", k), lambda: knn_adjacency(self.nearest(k)))
 
     def surface_graph(self, k: int = SURFACE_NEIGHBOURS) -> sparse.csr_matrix:
-        """:meth:`surface_adjacency` with each edge weighted by its length (point units)."""
+        """:meth:`surface_adjacency` with each edge weighted by its length (point units).
+
+        Not joined: a mesh or cloud in several parts gives a graph in several
+        parts (:func:`saliency.geometry.surface_graph`).
+        """
         key = ("surface_graph", None if self.faces is not None and len(self.faces) else int(k))
-        return self._once(key, lambda: edge_length_graph(self.points, self.surface_adjacency(k)))
+        return self._once(key, lambda: surface_graph(self.points, self.surface_adjacency(k)))
 
     def patches(self, count: int, k: int = SURFACE_NEIGHBOURS) -> np.ndarray:
         """(N,) int64 labels of about ``count`` connected patches (:func:`over_segment`).

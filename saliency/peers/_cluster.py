@@ -64,14 +64,12 @@ from saliency.geometry import (
     estimated_surface_area,
     over_row_blocks,
     read_only,
+    runs_in_reach,
+    squared_distance,
     surface_area,
 )
-from saliency.geometry._neighbour_search import (
-    _runs_in_reach,
-    _squared_distance,
-)
 from saliency.params import Interval, Options, ParameterConstraints
-from saliency.peers._supervoxels import _group_means, supervoxel_clusters
+from saliency.peers._supervoxels import group_means, supervoxel_clusters
 
 DistanceUnit = Literal["sqrt_area", "radius"]
 DISTANCE_UNITS = ("sqrt_area", "radius")
@@ -187,8 +185,8 @@ def cluster_statistics(
         Mean chi-square distance of the mean descriptors to their mean.
     """
     k = int(labels.max()) + 1
-    centroids, _ = _group_means(labels, x, k)
-    means, _ = _group_means(labels, descriptors, k)
+    centroids, _ = group_means(labels, x, k)
+    means, _ = group_means(labels, descriptors, k)
     spatial_var = float(((centroids - centroids.mean(axis=0)) ** 2).sum(axis=1).mean())
     overall = np.broadcast_to(means.mean(axis=0), means.shape)
     descriptor_var = float(chi_square_rows(overall, means).mean())
@@ -500,13 +498,13 @@ def _met_clusters(grid_points, order, keys, table, origin, dims, cell, labels, r
     for p in range(start, stop):
         i = order[p]
         query = grid_points[p]
-        n_runs, runs = _runs_in_reach(query, radius, keys, table, origin, dims, cell, lo, hi,
+        n_runs, runs = runs_in_reach(query, radius, keys, table, origin, dims, cell, lo, hi,
                                       runs)
         for run in range(n_runs):
             for q in range(runs[run, 0], runs[run, 1]):
                 if q == p:
                     continue
-                d2 = _squared_distance(grid_points, q, query[0], query[1], query[2])
+                d2 = squared_distance(grid_points, q, query[0], query[1], query[2])
                 b = labels[order[q]]
                 if d2 <= r2 and seen[b] != p:
                     seen[b] = p

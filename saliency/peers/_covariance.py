@@ -30,10 +30,9 @@ from numbers import Integral, Real
 from typing import ClassVar
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from saliency.base import SaliencyMethod, minmax
-from saliency.geometry import ShapeGeometry, neighbourhood_covariances
+from saliency.geometry import ShapeGeometry, neighbourhood_covariances, one_blas_thread
 from saliency.params import Interval, ParameterConstraints
 
 
@@ -79,7 +78,7 @@ def pca_distinctness(vectors: np.ndarray) -> np.ndarray:
     out = np.empty(len(vectors))
     # products of K = 36 columns are too small for BLAS threads to pay (on a busy machine
     # OpenBLAS's threads made them 100x slower)
-    with threadpool_limits(1, user_api="blas"):
+    with one_blas_thread():
         # the principal axes from the (K, K) scatter matrix: no (M, K) SVD workspace
         axes = np.linalg.eigh(centred.T @ centred)[1].T
         # rows in blocks: the coordinates of all rows at once would be another (M, K) array

@@ -13,9 +13,12 @@ descendant); every detail they do not fix is a **[choice]**, with its reason.
    ``D_r(v_i) = 1 - exp(-mean of the K smallest d(v_i, v_j))`` — a vertex is
    distinct when even the vertices most like it differ from it, near ones
    counting more. ``D`` is the mean of ``D_r`` over the scales.
-2. **Shape extremities.** Geodesic distances on the mesh's edge graph from
-   ``n_landmarks`` farthest-point landmarks; a 3-D landmark MDS embedding of
-   them (de Silva & Tenenbaum 2004), in which a bent limb is straightened,
+2. **Shape extremities.** Geodesic distances on the mesh's edge graph
+   (:func:`saliency.geometry.surface_graph`, its parts joined) from
+   ``n_landmarks`` farthest-point landmarks
+   (:func:`saliency.geometry.geodesic_landmarks`); a 3-D landmark MDS
+   embedding of them (:func:`saliency.geometry.landmark_mds`, de Silva &
+   Tenenbaum 2004), in which a bent limb is straightened,
    so the embedding does not depend on the pose; the extremities are the
    vertices on the convex hull of the embedding that lie farthest from its
    centre within ``extremity_radius`` (tips, not the whole rim).
@@ -83,261 +86,39 @@ so the map of a permuted input is the permuted map.
 
 from __future__ import annotations
 
-import functools
-from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ThreadPoolExecutor
-from contextlib import AbstractContextManager
+from collections.abc import Sequence
 from numbers import Integral, Real
-from typing import ClassVar, TypeVar
+from typing import ClassVar
 
-import numba
 import numpy as np
 from scipy import sparse
 from scipy.sparse import csgraph
 from scipy.spatial import ConvexHull, QhullError, cKDTree
-from threadpoolctl import ThreadpoolController
 
 from saliency.base import SaliencyMethod, minmax
 from saliency.geometry import (
     ShapeGeometry,
+    SideJobs,
     ball_spin_images,
     canonical_order,
+    farthest_point_sampling,
+    geodesic_landmarks,
+    interpolate_from_sample,
     kernel_threads,
-    mesh_edges,
+    landmark_mds,
+    one_blas_thread,
+    surface_graph,
     vertex_normals,
 )
 from saliency.params import Interval, ListOf, ParameterConstraints
 from saliency.peers._distinctness import distinctness
-from saliency.peers._shtrom import _interpolate
 
 GRAPH_NEIGHBOURS = 8
 """Neighbours per point of the graph of a bare cloud."""
 NORMAL_NEIGHBOURS = 16
 """Neighbours of the PCA normals of a bare cloud."""
 
-Result = TypeVar("Result")
-
-
-@functools.cache
-def _blas_controller() -> ThreadpoolController:
-    return ThreadpoolController()
-
-
-def _one_blas_thread() -> AbstractContextManager[object]:
-    """``threadpool_limits(1, user_api="blas")`` without its search of the loaded libraries
-    (4-15 ms a call, each time: the controller that found them is kept)."""
-    return _blas_controller().limit(limits=1, user_api="blas")
-
-
-# ------------------------------------------------------------------ the graph
-def surface_graph(points: np.ndarray, faces: np.ndarray | None) -> sparse.csr_matrix:
-    """Symmetric graph of the surface with Euclidean edge lengths, in one connected piece.
-
-    Parameters
-    ----------
-    points : (N, 3) float array
-    faces : (F, 3) int array or None
-        Mesh edges when given, else each point's :data:`GRAPH_NEIGHBOURS`
-        nearest others.
-
-    Returns
-    -------
-    (N, N) scipy.sparse.csr_matrix
-        Disconnected parts are joined by :func:`join_components`.
-    """
-    if faces is not None:
-        edges = mesh_edges(faces)
-    else:
-        k = min(GRAPH_NEIGHBOURS, len(points) - 1)
-        nearest = cKDTree(points).query(points, k=k + 1)[1][:, 1:]
-        edges = np.column_stack([np.repeat(np.arange(len(points)), k), nearest.ravel()])
-    graph = _graph(points, edges)
-    return join_components(graph, points)
-
-
-def _graph(points: np.ndarray, edges: np.ndarray) -> sparse.csr_matrix:
-    """(N, N) symmetric csr graph of ``edges`` (E, 2) weighted by their Euclidean length."""
-    length = np.linalg.norm(points[edges[:, 0]] - points[edges[:, 1]], axis=1)
-    # a zero-length edge would read as "no edge" in a sparse graph
-    length = np.maximum(length, 1e-12)
-    n = len(points)
-    graph = sparse.coo_matrix((length, (edges[:, 0], edges[:, 1])), shape=(n, n)).tocsr()
-    return graph.maximum(graph.T).tocsr()
-
-
-def join_components(graph: sparse.csr_matrix, points: np.ndarray) -> sparse.csr_matrix:
-    """``graph`` with each disconnected part joined to another by its shortest Euclidean bridge.
-
-    Each round links every part but the largest to its nearest point outside
-    it, which at least halves the number of parts.
-
-    Parameters
-    ----------
-    graph : (N, N) symmetric csr matrix of edge lengths
-    points : (N, 3) float array
-
-    Returns
-    -------
-    (N, N) symmetric csr matrix, connected.
-    """
-    n_parts, label = csgraph.connected_components(graph, directed=False)
-    while n_parts > 1:
-        largest = np.argmax(np.bincount(label))
-        bridges = []
-        for part in range(n_parts):  # a loop over parts, few
-            if part == largest:
-                continue
-            inside = np.flatnonzero(label == part)
-            outside = np.flatnonzero(label != part)
-            gap, nearest = cKDTree(points[outside]).query(points[inside])
-            best = np.argmin(gap)
-            bridges.append((inside[best], outside[nearest[best]]))
-        edges = np.vstack([np.column_stack(sparse.triu(graph).nonzero()), bridges])
-        graph = _graph(points, edges)
-        n_parts, label = csgraph.connected_components(graph, directed=False)
-    return graph
-
-
 # ------------------------------------------------------------- extremities
-def geodesic_landmarks(
-    graph: sparse.csr_matrix, start: int, n_landmarks: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """Farthest-point landmarks of the graph metric, and the distances from them.
-
-    Parameters
-    ----------
-    graph : (N, N) symmetric, connected csr graph of edge lengths
-    start : int
-        First landmark.
-    n_landmarks : int
-        At most N.
-
-    Returns
-    -------
-    landmarks : (L,) int64 array
-    distances : (L, N) float64 array, graph geodesic distance from each landmark
-
-    Notes
-    -----
-    One Dijkstra per landmark, in a numba kernel (binary heap): each
-    distance is the smallest ``d(u) + w(u, v)`` over the neighbours ``u``,
-    the same sums as scipy's ``csgraph.dijkstra``, so the same values,
-    without its per-call conversions (5 ms a call on 15,505 vertices).
-    """
-    n = graph.shape[0]
-    n_landmarks = min(int(n_landmarks), n)
-    graph = graph.tocsr()
-    return _geodesic_landmarks(
-        graph.indptr.astype(np.int64), graph.indices.astype(np.int64),
-        graph.data.astype(np.float64), int(start), n_landmarks)
-
-
-@numba.njit(cache=True, nogil=True)
-def _geodesic_landmarks(indptr, indices, weights, start, n_landmarks):
-    # pragma: no cover - compiled
-    """:func:`geodesic_landmarks` on the csr arrays of the graph."""
-    n = indptr.shape[0] - 1
-    landmarks = np.empty(n_landmarks, dtype=np.int64)
-    distances = np.empty((n_landmarks, n))
-    nearest = np.full(n, np.inf)
-    heap_key = np.empty(indices.shape[0] + 1)
-    heap_node = np.empty(indices.shape[0] + 1, np.int64)
-    done = np.empty(n, np.bool_)
-    landmarks[0] = start
-    for i in range(n_landmarks):
-        _dijkstra(indptr, indices, weights, landmarks[i], distances[i], heap_key, heap_node,
-                  done)
-        for v in range(n):
-            nearest[v] = min(nearest[v], distances[i, v])
-        if i + 1 < n_landmarks:
-            landmarks[i + 1] = np.argmax(nearest)
-    return landmarks, distances
-
-
-@numba.njit(cache=True, nogil=True)
-def _dijkstra(indptr, indices, weights, source, dist, heap_key, heap_node, done):
-    # pragma: no cover - compiled
-    """Graph distances from ``source`` into ``dist`` (binary heap, stale entries skipped)."""
-    dist[:] = np.inf
-    done[:] = False
-    dist[source] = 0.0
-    heap_key[0], heap_node[0] = 0.0, source
-    size = 1
-    while size > 0:
-        d, u = heap_key[0], heap_node[0]
-        size -= 1
-        if size > 0:  # the last entry sifted down from the root
-            key, node = heap_key[size], heap_node[size]
-            slot = 0
-            while True:
-                child = 2 * slot + 1
-                if child >= size:
-                    break
-                if child + 1 < size and heap_key[child + 1] < heap_key[child]:
-                    child += 1
-                if heap_key[child] >= key:
-                    break
-                heap_key[slot], heap_node[slot] = heap_key[child], heap_node[child]
-                slot = child
-            heap_key[slot], heap_node[slot] = key, node
-        if done[u]:
-            continue
-        done[u] = True
-        for m in range(indptr[u], indptr[u + 1]):
-            v = indices[m]
-            candidate = d + weights[m]
-            if not done[v] and candidate < dist[v]:
-                dist[v] = candidate
-                slot = size  # sift up
-                size += 1
-                while slot > 0:
-                    parent = (slot - 1) // 2
-                    if heap_key[parent] <= candidate:
-                        break
-                    heap_key[slot], heap_node[slot] = heap_key[parent], heap_node[parent]
-                    slot = parent
-                heap_key[slot], heap_node[slot] = candidate, v
-
-
-def landmark_mds(distances: np.ndarray, landmarks: np.ndarray, dim: int = 3) -> np.ndarray:
-    """Landmark MDS (de Silva & Tenenbaum 2004): an embedding in which distances are kept.
-
-    Classical MDS of the landmarks' own distances, then every point placed by
-    distance-based triangulation from its distances to the landmarks.
-
-    Parameters
-    ----------
-    distances : (L, N) float array, distances of every point from each landmark
-    landmarks : (L,) int array, the landmarks' point indices
-    dim : int
-        Embedding dimension (at most the number of positive eigenvalues is used).
-
-    Returns
-    -------
-    (N, dim) float64 array, distance units (columns past the positive
-    eigenvalues are zero).
-    """
-    squared = distances**2
-    among = squared[:, landmarks]
-    among = 0.5 * (among + among.T)
-    n_land = len(landmarks)
-    centring = np.eye(n_land) - 1.0 / n_land
-    gram = -0.5 * centring @ among @ centring
-    # (L, L) with L = 32: BLAS threads cost more than they save (65 ms, not 1, on a busy machine)
-    with _one_blas_thread():
-        values, vectors = np.linalg.eigh(gram)
-    order = np.argsort(values)[::-1][:dim]
-    values, vectors = values[order], vectors[:, order]
-    keep = values > 1e-12 * max(values[0], 1e-300)
-    pseudo = np.zeros_like(vectors)
-    pseudo[:, keep] = vectors[:, keep] / np.sqrt(values[keep])
-    # in place: at 10^6 points an (L, N) temporary is 0.26 GB (the same values)
-    np.subtract(squared, among.mean(axis=1)[:, None], out=squared)
-    squared *= -0.5
-    embedding = squared.T @ pseudo
-    return np.ascontiguousarray(embedding)
-
-
 def hull_vertices(embedding: np.ndarray) -> np.ndarray:
     """Indices of the points on the convex hull of ``embedding`` (N, 3), sorted.
 
@@ -412,92 +193,6 @@ def association(
 
 
 # -------------------------------------------------------------- distinctness
-def farthest_point_sample(points: np.ndarray, start: int, n_samples: int) -> np.ndarray:
-    """(n_samples,) indices of a Euclidean farthest-point sample of ``points`` from ``start``.
-
-    Each next sample is the first point of largest squared distance to the
-    samples so far. The points are kept in blocks of :data:`_FPS_BLOCK`,
-    consecutive in Morton order so that each block is compact; a new
-    sample updates only the blocks whose bounding box it is nearer to than
-    the block's largest distance so far (the others cannot change), which
-    gives the same sample as updating every point, at a fraction of the cost.
-    """
-    points = np.asarray(points, dtype=np.float64)
-    order = np.argsort(_morton_keys(points), kind="stable")
-    columns = np.ascontiguousarray(points[order].T)
-    return _farthest_point_sample(columns[0], columns[1], columns[2], order,
-                                  int(start), int(n_samples), _FPS_BLOCK)
-
-
-_FPS_BLOCK = 32
-"""Points per block of :func:`farthest_point_sample`'s pruning."""
-
-
-def _morton_keys(points: np.ndarray) -> np.ndarray:
-    """(N,) int64 Morton (z-order) keys of ``points`` quantised to 2^10 cells a side."""
-    low = points.min(axis=0)
-    span = max(float((points.max(axis=0) - low).max()), 1e-300)
-    cells = np.minimum((points - low) * (1023.0 / span), 1023.0).astype(np.int64)
-    keys = np.zeros(len(points), dtype=np.int64)
-    for bit in range(10):  # a loop over the bits of a coordinate
-        for axis in range(3):
-            keys |= ((cells[:, axis] >> bit) & 1) << (3 * bit + axis)
-    return keys
-
-
-@numba.njit(cache=True, nogil=True)
-def _farthest_point_sample(x, y, z, order, start, n_samples, block):
-    # pragma: no cover - compiled
-    """:func:`farthest_point_sample` on the coordinates by column in Morton order.
-
-    ``order[k]`` is the input index of point ``k``; ``start`` and the
-    result are input indices.
-    """
-    n = x.shape[0]
-    n_blocks = (n + block - 1) // block
-    position = np.empty(n, np.int64)  # input index -> Morton position
-    for k in range(n):
-        position[order[k]] = k
-    low = np.empty((n_blocks, 3))
-    high = np.empty((n_blocks, 3))
-    for b in range(n_blocks):
-        first, last = b * block, min((b + 1) * block, n)
-        low[b, 0], high[b, 0] = x[first:last].min(), x[first:last].max()
-        low[b, 1], high[b, 1] = y[first:last].min(), y[first:last].max()
-        low[b, 2], high[b, 2] = z[first:last].min(), z[first:last].max()
-    out = np.empty(n_samples, dtype=np.int64)
-    nearest = np.full(n, np.inf)
-    block_top = np.full(n_blocks, np.inf)
-    current = position[start]
-    for s in range(n_samples):
-        out[s] = order[current]
-        px, py, pz = x[current], y[current], z[current]
-        for b in range(n_blocks):
-            gx = max(low[b, 0] - px, 0.0, px - high[b, 0])
-            gy = max(low[b, 1] - py, 0.0, py - high[b, 1])
-            gz = max(low[b, 2] - pz, 0.0, pz - high[b, 2])
-            # the margin covers the rounding of both the bound and the distances
-            if gx * gx + gy * gy + gz * gz > block_top[b] * (1.0 + 1e-9):
-                continue  # every point of the block is at least as near another sample
-            top = -np.inf
-            for i in range(b * block, min((b + 1) * block, n)):
-                dx = x[i] - px
-                dy = y[i] - py
-                dz = z[i] - pz
-                gap = dx * dx + dy * dy + dz * dz
-                nearest[i] = min(nearest[i], gap)
-                top = max(top, nearest[i])
-            block_top[b] = top
-        top = block_top.max()
-        current = -1
-        for b in range(n_blocks):  # the first input index among the points at the top
-            if block_top[b] == top:
-                for i in range(b * block, min((b + 1) * block, n)):
-                    if nearest[i] == top and (current < 0 or order[i] < order[current]):
-                        current = i
-    return out
-
-
 def pca_reduce(descriptors: np.ndarray, variance: float) -> np.ndarray:
     """Coordinates of the rows on the leading principal axes explaining ``variance`` of the total.
 
@@ -514,7 +209,7 @@ def pca_reduce(descriptors: np.ndarray, variance: float) -> np.ndarray:
     centred = descriptors - descriptors.mean(axis=0)
     scatter = centred.T @ centred
     # (B, B) with B = 64: see landmark_mds
-    with _one_blas_thread():
+    with one_blas_thread():
         values, axes = np.linalg.eigh(scatter)
     values, axes = values[::-1], axes[:, ::-1]
     total = values.sum()
@@ -522,32 +217,6 @@ def pca_reduce(descriptors: np.ndarray, variance: float) -> np.ndarray:
         return centred[:, :1] * 0.0
     k = int(np.searchsorted(np.cumsum(values) / total, variance - 1e-12) + 1)
     return centred @ axes[:, :k]
-
-
-class _Side:
-    """Jobs run on ``threads`` pool threads, or at once in the caller when ``threads`` is 1.
-
-    Honours :func:`saliency.geometry.kernel_threads` (1 in a worker process
-    that must not oversubscribe its cores). A context manager: leaving it
-    waits for the jobs.
-    """
-
-    def __init__(self, threads: int):
-        self._pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 else None
-
-    def submit(self, work: Callable[..., Result], *args: object) -> Future[Result]:
-        if self._pool is not None:
-            return self._pool.submit(work, *args)
-        done: Future[Result] = Future()
-        done.set_result(work(*args))
-        return done
-
-    def __enter__(self) -> _Side:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=True)
 
 
 class LeifmanSaliency(SaliencyMethod):
@@ -636,7 +305,7 @@ class LeifmanSaliency(SaliencyMethod):
 
         # the extremities do not depend on the distinctness: on a second thread
         # they overlap its kernels (nogil); all BLAS products here are small
-        with _one_blas_thread(), _Side(kernel_threads()) as side:
+        with one_blas_thread(), SideJobs(kernel_threads()) as side:
             extremity_job = side.submit(self._extremities, x, faces, start)
             distinct = self._distinctness(x, faces, radii, start, side)
             graph, tips, prominence = extremity_job.result()
@@ -654,14 +323,15 @@ class LeifmanSaliency(SaliencyMethod):
         self, x: np.ndarray, faces: np.ndarray | None, start: int
     ) -> tuple[sparse.csr_matrix, np.ndarray, np.ndarray]:
         """The surface graph, the extremities and their prominence (step 2 of the docstring)."""
-        graph = surface_graph(x, faces)
+        adjacency = ShapeGeometry(x, faces).surface_adjacency(GRAPH_NEIGHBOURS)
+        graph = surface_graph(x, adjacency, join_components=True)
         landmarks, distances = geodesic_landmarks(graph, start, self.n_landmarks)
         tips, prominence = extremities(landmark_mds(distances, landmarks), self.extremity_radius)
         return graph, tips, prominence
 
     def _distinctness(
         self, x: np.ndarray, faces: np.ndarray | None, radii: np.ndarray, start: int,
-        side: _Side,
+        side: SideJobs,
     ) -> np.ndarray:
         """Mean over the scales of the spin-image distinctness ``D_r`` (N,).
 
@@ -678,7 +348,8 @@ class LeifmanSaliency(SaliencyMethod):
             normals = ShapeGeometry(x).normals(NORMAL_NEIGHBOURS)
         n = len(x)
         n_query = min(max(int(self.n_query), int(self.n_reference)), n)
-        sample = farthest_point_sample(x, start, n_query)  # nested: its prefixes are FPS too
+        # nested: its prefixes are FPS too
+        sample = farthest_point_sampling(x, n_query, start=start, stop_at_coincident=False)
         n_ref = min(int(self.n_reference), n)
         reference = np.sort(np.searchsorted(np.sort(sample), sample[:n_ref]))
         query = np.sort(sample)
@@ -696,7 +367,7 @@ class LeifmanSaliency(SaliencyMethod):
                                   metric="euclidean")
         if n_query == n:
             return total / len(radii)
-        return _interpolate(ShapeGeometry(x[query]), total / len(radii), x)
+        return interpolate_from_sample(ShapeGeometry(x[query]), total / len(radii), x)
 
     def _foci(self, distinct: np.ndarray) -> np.ndarray:
         """The ``foci_fraction`` most distinct vertices (ties at the cutoff all count)."""

@@ -16,10 +16,9 @@ from numbers import Real
 from typing import ClassVar
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from saliency.base import SaliencyMethod, minmax
-from saliency.geometry import ShapeGeometry
+from saliency.geometry import ShapeGeometry, one_blas_thread
 from saliency.params import Boolean, Interval, ParameterConstraints
 
 
@@ -70,7 +69,7 @@ def first_principal_coordinate(data: np.ndarray) -> np.ndarray:
     if np.abs(centred).max(initial=0.0) <= 1e-12 * np.abs(data).max(initial=0.0):
         return np.zeros(len(data))
     # D = 33 columns: too small for BLAS threads to pay (on a busy machine they cost 100x)
-    with threadpool_limits(1, user_api="blas"):
+    with one_blas_thread():
         axis = np.linalg.eigh(centred.T @ centred)[1][:, -1]
         coordinate = centred @ axis
     return coordinate * (1.0 if coordinate[np.argmax(np.abs(coordinate))] >= 0 else -1.0)

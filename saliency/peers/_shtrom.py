@@ -36,7 +36,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from saliency.base import SaliencyMethod, minmax
-from saliency.geometry import ShapeGeometry, kernel_threads
+from saliency.geometry import ShapeGeometry, interpolate_from_sample, kernel_threads
 from saliency.params import Boolean, Interval, ParameterConstraints
 from saliency.peers._distinctness import distinctness
 
@@ -121,7 +121,7 @@ class ShtromSaliency(SaliencyMethod):
         sample = unit.subset(reference)
         high = sample.point_set_fpfh(self.radius_high, absolute).descriptors / HISTOGRAM_MASS
         d_sample = distinctness(sample.points, high, np.arange(n_ref), n_similar, self.alpha)
-        d_high = _interpolate(sample, d_sample, x)
+        d_high = interpolate_from_sample(sample, d_sample, x)
 
         association = self._association(x, d_low)
         return minmax(0.5 * (d_low + d_high) + 0.5 * association)
@@ -133,14 +133,3 @@ class ShtromSaliency(SaliencyMethod):
         foci = np.flatnonzero(d_low >= cutoff - 1e-9)
         gap, nearest = cKDTree(x[foci]).query(x, workers=kernel_threads())
         return d_low[foci][nearest] * np.exp(-(gap**2) / (2.0 * self.sigma**2))
-
-
-def _interpolate(
-    sample: ShapeGeometry, values: np.ndarray, x: np.ndarray, k: int = 4
-) -> np.ndarray:
-    """Inverse-distance weighted mean of ``values`` over the ``k`` nearest ``sample`` points."""
-    k = min(k, sample.n_points)
-    gap, nearest = sample.tree().query(x, k=k, workers=kernel_threads())
-    gap, nearest = gap.reshape(len(x), k), nearest.reshape(len(x), k)
-    weight = 1.0 / np.maximum(gap, 1e-12)
-    return (weight * values[nearest]).sum(axis=1) / weight.sum(axis=1)

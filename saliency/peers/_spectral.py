@@ -59,7 +59,6 @@ import numpy as np
 from scipy import linalg, sparse
 from scipy.ndimage import uniform_filter1d
 from scipy.sparse.linalg import LinearOperator, eigsh, splu
-from threadpoolctl import threadpool_limits
 
 from saliency.base import SaliencyMethod, minmax
 from saliency.geometry import (
@@ -68,6 +67,7 @@ from saliency.geometry import (
     cotangent_laplacian,
     gaussian_weighted_average,
     mesh_edges,
+    one_blas_thread,
 )
 from saliency.params import Interval, Options, ParameterConstraints
 
@@ -122,7 +122,7 @@ def laplacian_spectrum(
     symmetric = (inverse_root @ stiffness @ inverse_root).tocsc()
     # one BLAS thread: on a shared or busy machine a threaded LAPACK call of this size
     # spends most of its time waiting (measured 0.3 s vs 2-3 s for V = 1000)
-    with threadpool_limits(1, user_api="blas"):
+    with one_blas_thread():
         if n_eigen is None or n_eigen > DENSE_FRACTION * n:
             last = n - 1 if n_eigen is None else min(n_eigen, n) - 1
             return linalg.eigh(symmetric.toarray(), subset_by_index=(0, last), driver="evx")

@@ -34,10 +34,22 @@ MAX_PASSES = 30
 """K-means passes (the authors' ``max_iters``)."""
 
 
-def _group_means(
+def group_means(
     labels: np.ndarray, values: np.ndarray, n_groups: int
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Mean of ``values`` (M, D) per label ``0..n_groups-1`` (labels < 0 ignored), and counts."""
+    """Mean of ``values`` per label, and the counts (shared with CS's clusters).
+
+    Parameters
+    ----------
+    labels : (M,) int array, ``0 .. n_groups - 1``; rows labelled < 0 are ignored
+    values : (M, D) float array
+    n_groups : int
+
+    Returns
+    -------
+    means : (n_groups, D) float64 array (0 for an empty group)
+    counts : (n_groups,) float64 array
+    """
     sums, counts = _group_sums(read_only(np.asarray(labels, dtype=np.int64)),
                                read_only(np.ascontiguousarray(values, dtype=np.float64)), n_groups)
     return sums / np.maximum(counts, 1)[:, None], counts
@@ -99,8 +111,8 @@ def supervoxel_clusters(
     _, point_voxel = _grid_cells(points, voxel_size)
     n_voxels = int(point_voxel.max()) + 1
     # each column is summed on its own: no (N, 36) copy of the points and descriptors
-    centroids, _ = _group_means(point_voxel, points, n_voxels)
-    histograms, _ = _group_means(point_voxel, descriptors, n_voxels)
+    centroids, _ = group_means(point_voxel, points, n_voxels)
+    histograms, _ = group_means(point_voxel, descriptors, n_voxels)
     tree = cKDTree(centroids)
 
     labels = _seed_labels(points, centroids, tree, n_clusters, search_radius)
@@ -169,7 +181,7 @@ def _local_kmeans(
     labels = labels.copy()
     features = np.hstack([centroids, histograms])
     centroids, histograms = np.ascontiguousarray(centroids), np.ascontiguousarray(histograms)
-    means, counts = _group_means(labels, features, n_clusters)
+    means, counts = group_means(labels, features, n_clusters)
     own = labels >= 0
     spatial_scale = float(((centroids[own] - means[labels[own], :3]) ** 2).sum(axis=1).max())
     fpfh_scale = float(chi_square_rows(histograms[own], means[labels[own], 3:]).max())
@@ -183,7 +195,7 @@ def _local_kmeans(
         if found_own:
             spatial_scale, fpfh_scale = next_spatial, next_fpfh
         old = means[:, :3].copy()
-        means, counts = _group_means(labels, features, n_clusters)
+        means, counts = group_means(labels, features, n_clusters)
         error = float(np.abs(old - means[:, :3]).sum())
         if error < 1e-4 or abs(error - previous_error) < np.finfo(np.float32).tiny:
             break

@@ -39,7 +39,6 @@ from typing import ClassVar
 import numba
 import numpy as np
 from scipy.spatial.distance import cdist
-from threadpoolctl import threadpool_limits
 
 from saliency.base import SaliencyMethod, minmax
 from saliency.geometry import (
@@ -47,13 +46,12 @@ from saliency.geometry import (
     ShapeGeometry,
     farthest_point_sampling,
     neighbourhood_grid,
+    one_blas_thread,
     read_only,
+    runs_in_reach,
     smooth_on_graph,
+    squared_distance,
     stacked_over_row_blocks,
-)
-from saliency.geometry._neighbour_search import (
-    _runs_in_reach,
-    _squared_distance,
 )
 from saliency.params import Interval, ListOf, ParameterConstraints
 
@@ -130,11 +128,11 @@ def _ball_contrast(grid_points, keys, table, origin, dims, reach, descriptors, c
         r2 = reach[centre] * reach[centre]
         weighted[:] = 0.0
         total[:] = 0.0
-        n_runs, runs = _runs_in_reach(query, reach[centre], keys, table, origin, dims, cell, lo,
+        n_runs, runs = runs_in_reach(query, reach[centre], keys, table, origin, dims, cell, lo,
                                       hi, runs)
         for run in range(n_runs):
             for k in range(runs[run, 0], runs[run, 1]):
-                squared = _squared_distance(grid_points, k, query[0], query[1], query[2])
+                squared = squared_distance(grid_points, k, query[0], query[1], query[2])
                 # outside the ball, or beyond every scale's support: adds nothing
                 if squared > r2 or squared > widest:
                     continue
@@ -221,7 +219,7 @@ def _cluster_sums(descriptors, labels, count):  # pragma: no cover - compiled
 def global_rarity(descriptors: np.ndarray, count: int) -> np.ndarray:
     """Each descriptor's cluster rarity ``Σ_c' (n_c' / N) ‖μ_c − μ_c'‖`` (step 3), (N,) float64."""
     # one BLAS thread: the (N, K) x (K, C) products are too small to gain from more
-    with threadpool_limits(1, user_api="blas"):
+    with one_blas_thread():
         labels, centres = descriptor_clusters(descriptors, count)
     share = np.bincount(labels, minlength=len(centres)) / len(labels)
     separation = cdist(centres, centres)

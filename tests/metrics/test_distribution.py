@@ -24,7 +24,6 @@ from metrics import (
     distribution_scores,
     emd,
     emd_support,
-    farthest_point_samples,
     ig,
     kld,
     nss,
@@ -285,11 +284,12 @@ def test_score_metrics_keys_and_protocol_untouched(image_case):
     assert both["cc"] == area["cc"]
 
 
-def test_farthest_point_samples_are_spread_and_seeded():
-    vertices = grid_mesh(10, 10)[0]
-    samples = farthest_point_samples(vertices, 4, seed=0)
+def test_emd_samples_are_spread_and_seeded():
+    mesh = grid_mesh(10, 10)
+    samples = emd_support(mesh, 4, seed=0).samples
     assert len(set(samples)) == 4
-    assert np.array_equal(samples, farthest_point_samples(vertices, 4, seed=0))
+    assert np.array_equal(samples, emd_support(mesh, 4, seed=0).samples)
+    assert not np.array_equal(samples, emd_support(mesh, 4, seed=1).samples)
     corners = {0, 9, 90, 99}
     assert len(corners & set(samples[1:].tolist())) >= 2  # the far corners come first
 

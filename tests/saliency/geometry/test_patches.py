@@ -1,4 +1,4 @@
-"""Over-segmentation into patches, the surface graph, smoothing on it, and descriptor graphs."""
+"""Over-segmentation into patches, smoothing on the surface graph, and descriptor graphs."""
 
 from __future__ import annotations
 
@@ -11,15 +11,13 @@ from scipy.sparse import csgraph
 from saliency.geometry import (
     ShapeGeometry,
     components_with,
-    edge_length_graph,
-    farthest_point_sampling,
     feature_affinity_graph,
-    knn_adjacency,
     over_segment,
     patch_adjacency,
     patch_means,
     smooth_on_graph,
     spread_patch_values,
+    surface_graph,
     vertex_adjacency,
 )
 from tests.support.shapes import path_graph
@@ -44,19 +42,10 @@ def assert_connected_partition(labels, adjacency, count):
     assert n_components == count  # every patch is one connected piece
 
 
-def test_farthest_point_sampling_by_hand():
-    line = np.column_stack([np.arange(11.0), np.zeros(11), np.zeros(11)])
-    # mean at 5: the first is the farthest (0 and 10 tie, the first wins), then 10, then 5
-    assert farthest_point_sampling(line, 3).tolist() == [0, 10, 5]
-    assert farthest_point_sampling(np.ones((4, 2)), 3).tolist() == [0]  # no distinct others
-    with pytest.raises(ValueError, match="count"):
-        farthest_point_sampling(line, 12)
-
-
 def test_over_segmentation_is_a_connected_partition_of_the_count(bumpy_sphere):
     vertices, faces = bumpy_sphere
     adjacency = vertex_adjacency(faces, len(vertices))
-    labels = over_segment(vertices, edge_length_graph(vertices, adjacency), 60)
+    labels = over_segment(vertices, surface_graph(vertices, adjacency), 60)
     assert_connected_partition(labels, adjacency, 60)
     sizes = np.bincount(labels)
     assert sizes.max() < 4 * sizes.min()  # similar sizes on a uniform mesh
@@ -90,14 +79,10 @@ def test_every_graph_component_gets_a_patch():
                   np.unique(labels[len(sphere.vertices):]).tolist()) == [0, 1]
 
 
-def test_knn_adjacency_of_a_cloud_is_symmetric_and_connects_it():
+def test_over_segmentation_of_a_cloud_is_a_connected_partition():
     points = np.random.default_rng(0).normal(size=(300, 3))
     shape = ShapeGeometry(points)
     adjacency = shape.surface_adjacency()
-    assert (adjacency != adjacency.T).nnz == 0 and adjacency.diagonal().sum() == 0
-    assert np.asarray(adjacency.sum(axis=1)).min() >= 8
-    np.testing.assert_array_equal(
-        knn_adjacency(np.array([[1], [0], [1]])).toarray(), [[0, 1, 0], [1, 0, 1], [0, 1, 0]])
     labels = shape.patches(25)
     assert_connected_partition(labels, adjacency, 25)
 

@@ -16,9 +16,11 @@ import saliency.geometry._row_blocks as row_blocks_module
 from benchmarks.studies.scs_readings import FIRST_BUILD
 from datasets.synthetic import bumpy_sphere_cloud
 from saliency.geometry import (
+    SideJobs,
     ball_counts,
     ball_members,
     build_grid,
+    one_blas_thread,
     over_row_blocks,
     read_only,
     row_blocks,
@@ -204,3 +206,29 @@ def test_kernels_take_one_type_for_cached_and_fresh_inputs(tmp_path):
     assert done.returncode == 0, done.stderr
     assert done.stdout == "", f"kernels compiled for read-only and writable inputs:\n{done.stdout}"
     assert read_only(np.zeros(3)).flags.writeable is False
+
+
+def _blas_threads() -> list[int]:
+    from threadpoolctl import threadpool_info
+    return [pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas"]
+
+
+def test_one_blas_thread_limits_blas_inside_and_restores_it():
+    before = _blas_threads()
+    assert before, "numpy loads a BLAS"
+    for _ in range(2):  # the second call reuses the cached controller
+        with one_blas_thread():
+            assert _blas_threads() == [1] * len(before)
+            np.linalg.eigh(np.eye(8))
+    assert _blas_threads() == before
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_side_jobs_give_each_result_and_run_in_the_caller_on_one_thread(threads):
+    caller = threading.get_ident()
+    with SideJobs(threads) as side:
+        jobs = [side.submit(lambda a, b: (a * b, threading.get_ident()), a, 3) for a in range(4)]
+        results = [job.result() for job in jobs]
+    assert [value for value, _ in results] == [0, 3, 6, 9]
+    on_caller = {ident == caller for _, ident in results}
+    assert on_caller == ({True} if threads == 1 else {False})

@@ -5,24 +5,19 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-from scipy import sparse
 from scipy.spatial.distance import cdist
 
 import datasets
 from benchmarks.cli import main
 from datasets.io import read_val
 from saliency import make_method
-from saliency.peers._leifman import (
-    LeifmanSaliency,
-    association,
-    extremities,
-    farthest_point_sample,
+from saliency.geometry import (
     geodesic_landmarks,
-    join_components,
     landmark_mds,
-    pca_reduce,
     surface_graph,
+    vertex_adjacency,
 )
+from saliency.peers._leifman import LeifmanSaliency, association, extremities, pca_reduce
 from tests.support.shapes import SPIKE_DIRECTIONS, path_graph, spiky_mesh
 
 
@@ -44,15 +39,7 @@ def test_registered_with_defaults():
     assert params["foci_fraction"] == 0.2 and params["n_landmarks"] == 32
 
 
-# ------------------------------------------------------------------ kernels
-def test_landmark_mds_keeps_euclidean_distances():
-    # distances that are Euclidean in 3-D are reproduced exactly (classical MDS is exact)
-    points = np.random.default_rng(0).normal(size=(200, 3))
-    landmarks = np.arange(0, 200, 20)
-    embedding = landmark_mds(cdist(points[landmarks], points), landmarks)
-    np.testing.assert_allclose(cdist(embedding, embedding), cdist(points, points), atol=1e-8)
-
-
+# ------------------------------------------------------------------ steps
 def test_pca_reduce_keeps_distances_at_full_variance_and_drops_flat_axes():
     rng = np.random.default_rng(1)
     rows = rng.normal(size=(100, 2)) @ rng.normal(size=(2, 6))  # rank 2 in 6 dimensions
@@ -60,22 +47,6 @@ def test_pca_reduce_keeps_distances_at_full_variance_and_drops_flat_axes():
     assert reduced.shape == (100, 2)
     np.testing.assert_allclose(cdist(reduced, reduced), cdist(rows, rows), atol=1e-9)
     assert pca_reduce(np.ones((5, 3)), 0.9).shape == (5, 1)
-
-
-def test_geodesic_landmarks_are_farthest_points():
-    landmarks, distances = geodesic_landmarks(path_graph(11), 0, 3)
-    assert landmarks.tolist() == [0, 10, 5]
-    np.testing.assert_allclose(distances[1], np.arange(11)[::-1])
-
-
-def test_join_components_bridges_the_nearest_points():
-    points = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [5, 0, 0], [6, 0, 0], [5, 1, 0.0]])
-    faces = np.array([[0, 1, 2], [3, 4, 5]])
-    graph = surface_graph(points, faces)
-    # the bridge is 1 - 3, 4 long: the geodesic 0 -> 4 is 1 + 4 + 1
-    assert sparse.csgraph.dijkstra(graph, indices=0)[4] == pytest.approx(6.0)
-    already = join_components(path_graph(4), np.zeros((4, 3)))
-    assert (already != path_graph(4)).nnz == 0
 
 
 def test_association_by_hand():
@@ -93,7 +64,8 @@ def test_extremities_are_the_spike_tips(mesh):
     vertices, faces, height = mesh
     x = vertices - vertices.mean(axis=0)
     x /= np.linalg.norm(x, axis=1).max()
-    landmarks, distances = geodesic_landmarks(surface_graph(x, faces), 0, 32)
+    graph = surface_graph(x, vertex_adjacency(faces, len(x)), join_components=True)
+    landmarks, distances = geodesic_landmarks(graph, 0, 32)
     tips, prominence = extremities(landmark_mds(distances, landmarks), 0.2)
     strong = tips[prominence > 0.5]
     directions = SPIKE_DIRECTIONS / np.linalg.norm(SPIKE_DIRECTIONS, axis=1, keepdims=True)
@@ -165,32 +137,3 @@ def test_run_scores_it_and_a_second_run_reads_the_cache(tmp_path, monkeypatch):
     pd.testing.assert_series_equal(first["value"], second["value"])
     # the limbs' tips are what the simulated participants pick
     assert first.loc[first["metric"] == "auc", "value"].item() > 0.7
-
-
-def _brute_farthest_point_sample(points, start, n_samples):
-    """Every point updated each step; the first point of largest squared distance next."""
-    nearest = np.full(len(points), np.inf)
-    out = [start]
-    for _ in range(n_samples - 1):
-        gap = points - points[out[-1]]
-        nearest = np.minimum(nearest, gap[:, 0] ** 2 + gap[:, 1] ** 2 + gap[:, 2] ** 2)
-        out.append(int(np.argmax(nearest)))
-    return np.array(out)
-
-
-@pytest.mark.parametrize("decimals", [None, 1])  # rounded coordinates: many ties
-def test_pruned_farthest_point_sample_is_the_brute_force_one(decimals):
-    points = np.random.default_rng(5).normal(size=(2000, 3))
-    if decimals is not None:
-        points = np.round(points, decimals)
-    expected = _brute_farthest_point_sample(points, 7, 300)
-    assert np.array_equal(farthest_point_sample(points, 7, 300), expected)
-
-
-def test_geodesic_landmarks_match_scipy_dijkstra_bit_for_bit():
-    from scipy.sparse import csgraph
-    graph = surface_graph(np.random.default_rng(6).normal(size=(1500, 3)), None)
-    landmarks, distances = geodesic_landmarks(graph, 3, 6)
-    for landmark, row in zip(landmarks, distances, strict=True):
-        expected = csgraph.dijkstra(graph, directed=False, indices=landmark)
-        assert np.array_equal(row.view(np.int64), expected.view(np.int64))
