@@ -1,4 +1,6 @@
-"""Shapes the tests build: near-uniform and bumpy spheres, spheres with sharp spikes, a path graph.
+"""Shapes the tests build: near-uniform spheres, spheres with sharp spikes, a path graph.
+
+The bumpy sphere is :func:`datasets.synthetic.bumpy_sphere_cloud` (one generator).
 
 The one home of the shared builders (no test module imports another).
 """
@@ -24,16 +26,6 @@ def fibonacci_sphere(n: int, radius: float = 1.0) -> np.ndarray:
     return radius * np.column_stack(
         [np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)]
     )
-
-
-def bumpy_sphere(n: int, seed: int = 0) -> np.ndarray:
-    """(n, 3) random points on a sphere with a few bumps (generic: no distance ties)."""
-    rng = np.random.default_rng(seed)
-    directions = rng.normal(size=(n, 3))
-    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-    bumps = 0.15 * np.exp(-((directions[:, 0] - 0.9) ** 2 + directions[:, 1] ** 2) * 20)
-    bumps += 0.1 * np.sin(4 * directions[:, 2]) * np.cos(3 * directions[:, 1])
-    return directions * (1 + bumps)[:, None]
 
 
 def _spike_height(directions: np.ndarray) -> np.ndarray:

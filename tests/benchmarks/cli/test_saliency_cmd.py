@@ -7,10 +7,10 @@ import pytest
 
 from benchmarks.cli import main
 from datasets.io import read_points, read_val
+from datasets.synthetic import bumpy_sphere_cloud
 from saliency.scs import SparseCodingSaliency
-from tests.support.shapes import bumpy_sphere
 
-POINTS = bumpy_sphere(400, seed=5)
+POINTS = bumpy_sphere_cloud(400, seed=5)
 FLAGS = ["--radius", "0.15"]
 
 

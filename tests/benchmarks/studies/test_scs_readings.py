@@ -18,9 +18,9 @@ from benchmarks.studies.scs_readings import (
     perturbed,
     spec_text,
 )
+from datasets.synthetic import bumpy_sphere_cloud
 from saliency import make_method
 from saliency.geometry import bounding_radius
-from tests.support.shapes import bumpy_sphere
 
 
 def _summary(rows: dict[str, tuple[float, float, float, float]]) -> pd.DataFrame:
@@ -74,7 +74,7 @@ def test_every_reading_spells_out_the_study_parameters_and_parses():
 
 
 def test_perturbations_are_seeded_and_sized():
-    points = bumpy_sphere(800)
+    points = bumpy_sphere_cloud(800)
     noisy = perturbed(points, "fig9_noise", seed=3)
     assert np.array_equal(noisy, perturbed(points, "fig9_noise", seed=3))
     jitter = perturbed(points, "jitter_1e-3R", seed=3) - points
@@ -84,7 +84,7 @@ def test_perturbations_are_seeded_and_sized():
 
 
 def test_stability_is_measured_once_per_model_and_config(tmp_path):
-    points = bumpy_sphere(500)
+    points = bumpy_sphere_cloud(500)
     mesh = tmp_path / "1.off"
     mesh.write_text(f"OFF\n{len(points)} 0 0\n"
                     + "".join(f"{x} {y} {z}\n" for x, y, z in points))

@@ -7,11 +7,11 @@ import itertools
 import numpy as np
 import pytest
 
+from datasets.synthetic import bumpy_sphere_cloud
 from saliency.geometry import pca_frames, radius_neighbourhoods
 from saliency.scs._estimator import SparseCodingSaliency, fuse_codelengths
 from saliency.scs._features import global_rarity, scale_channels
 from saliency.scs._surrounding import ray_count, surrounding_centres, unique_atoms
-from tests.support.shapes import bumpy_sphere
 
 
 def scs_map(points: np.ndarray, **params) -> np.ndarray:
@@ -21,7 +21,7 @@ def scs_map(points: np.ndarray, **params) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def shape() -> np.ndarray:
-    return bumpy_sphere(1500)
+    return bumpy_sphere_cloud(1500)
 
 
 @pytest.fixture(scope="module")
@@ -190,7 +190,7 @@ def test_chunking_and_solvers_do_not_change_the_map(shape, fitted):
 
 
 def test_duplicate_points_and_planar_clouds():
-    shape = bumpy_sphere(600, seed=3)
+    shape = bumpy_sphere_cloud(600, seed=3)
     doubled = np.vstack([shape, shape[:200]])
     saliency = scs_map(doubled, radius=0.1)
     assert np.isfinite(saliency).all() and saliency.min() >= 0 and saliency.max() <= 1
@@ -203,7 +203,7 @@ def test_duplicate_points_and_planar_clouds():
 
 def test_too_few_points_for_k_min():
     with pytest.raises(ValueError, match="k_min"):
-        SparseCodingSaliency().compute(bumpy_sphere(8))
+        SparseCodingSaliency().compute(bumpy_sphere_cloud(8))
 
 
 @pytest.mark.realdata

@@ -7,6 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
+from datasets.synthetic import bumpy_sphere_cloud
 from saliency.geometry import (
     build_grid,
     orient_normals,
@@ -21,7 +22,6 @@ from saliency.scs._estimator import SparseCodingSaliency, canonical_order, unit_
 from saliency.scs._features import scale_channels
 from saliency.scs._sparse_coding import codelengths
 from saliency.scs._surrounding import unique_atoms
-from tests.support.shapes import bumpy_sphere
 
 READINGS = list(itertools.product(("none", "l2"), ("raw", "minmax", "rank", "standard"),
                                   ("knn_floor", "adaptive")))
@@ -29,7 +29,7 @@ READINGS = list(itertools.product(("none", "l2"), ("raw", "minmax", "rank", "sta
 
 @pytest.fixture(scope="module")
 def shape() -> np.ndarray:
-    return bumpy_sphere(1200, seed=5)
+    return bumpy_sphere_cloud(1200, seed=5)
 
 
 # ---------------------------------------------------------------- hygiene
@@ -66,7 +66,7 @@ def test_orientation_of_a_planar_component_does_not_hinge_on_round_off():
     # its outward side is the one facing away from the centroid of the whole cloud
     grid = np.stack(np.meshgrid(np.linspace(0, 1, 20), np.linspace(0, 1, 20)), -1).reshape(-1, 2)
     patch = np.column_stack([grid, np.full(len(grid), 5.0)])
-    sphere = bumpy_sphere(400, seed=1)
+    sphere = bumpy_sphere_cloud(400, seed=1)
     points = np.vstack([sphere, patch])
     normals = np.tile([0.0, 0.0, 1.0], (len(points), 1))
     normals[: len(sphere)] = sphere / np.linalg.norm(sphere, axis=1, keepdims=True)

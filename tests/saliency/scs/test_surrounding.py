@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from datasets.synthetic import bumpy_sphere_cloud
 from saliency.geometry import Neighbourhoods, pca_frames, radius_neighbourhoods
 from saliency.scs._surrounding import (
     nearest_value_first,
@@ -13,7 +14,6 @@ from saliency.scs._surrounding import (
     ray_starts_and_centres,
     unique_atoms,
 )
-from tests.support.shapes import bumpy_sphere
 
 
 def one_hood(offsets: np.ndarray, radius: float) -> tuple[np.ndarray, Neighbourhoods]:
@@ -110,7 +110,7 @@ def nearest_from_principal_axis(points, hoods, frame, i, ring):
 @pytest.mark.parametrize("cloud", ["bumpy_sphere", "rectangular_lattice"])
 def test_anisotropic_neighbourhoods_keep_the_papers_rays_exactly(cloud):
     if cloud == "bumpy_sphere":
-        points = bumpy_sphere(800, seed=4)
+        points = bumpy_sphere_cloud(800, seed=4)
         radius = 0.2
     else:  # spacing 1 by 1.5: exact distance ties everywhere, anisotropic covariance
         i, j = np.meshgrid(np.arange(12), np.arange(10))
@@ -130,7 +130,7 @@ def test_the_order_of_the_members_does_not_matter(ring):
     points, hoods = one_hood(lattice("square"), 2.0)
     points = turned(points, 0.7, 0)
     clouds = [(points, hoods)]
-    sphere = bumpy_sphere(600, seed=5)
+    sphere = bumpy_sphere_cloud(600, seed=5)
     clouds.append((sphere, radius_neighbourhoods(sphere, 0.2, 8)))
     rng = np.random.default_rng(0)
     for cloud, hood in clouds:
