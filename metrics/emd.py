@@ -51,7 +51,7 @@ from scipy.spatial import cKDTree
 from metrics.distribution import checked_pair, surface_distribution
 from metrics.geodesic import GRAPH_NEIGHBOURS, GeodesicMethod, truncated_geodesic_distances
 from metrics.surface import as_surface, surface_area
-from saliency.geometry import farthest_point_sampling
+from saliency.geometry import ShapeGeometry, farthest_point_sampling, surface_graph
 
 EmdGeodesics = Literal["cells", "exact", "heat", "graph"]
 EMD_METHODS: tuple[EmdGeodesics, ...] = ("cells", "exact", "heat", "graph")
@@ -156,26 +156,6 @@ def emd_support(
     return EmdSupport(samples, cells, between / np.sqrt(area))
 
 
-def _edge_graph(vertices: np.ndarray, faces: np.ndarray | None) -> sparse.csr_matrix:
-    """The mesh's edges (a point cloud's k-nearest-neighbour pairs) with Euclidean lengths."""
-    if faces is None:
-        k = min(GRAPH_NEIGHBOURS, len(vertices) - 1)
-        _, neighbours = cKDTree(vertices).query(vertices, k=k + 1)
-        starts = np.repeat(np.arange(len(vertices)), k)
-        ends = neighbours[:, 1:].ravel()
-    else:
-        pairs = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-        starts, ends = pairs[:, 0], pairs[:, 1]
-    lengths = np.linalg.norm(vertices[starts] - vertices[ends], axis=1)
-    keep = starts != ends
-    # a zero-length edge would vanish from the sparse matrix: give it a tiny length instead
-    lengths = np.maximum(lengths[keep], np.finfo(np.float64).tiny)
-    graph = sparse.coo_matrix((lengths, (starts[keep], ends[keep])),
-                              shape=(len(vertices), len(vertices))).tocsr()
-    graph.sum_duplicates()
-    return graph.maximum(graph.T).tocsr()
-
-
 def _nearest_sample_by_euclid(vertices: np.ndarray, samples: np.ndarray,
                               which: np.ndarray) -> np.ndarray:
     _, nearest = cKDTree(vertices[samples]).query(vertices[which])
@@ -185,7 +165,9 @@ def _nearest_sample_by_euclid(vertices: np.ndarray, samples: np.ndarray,
 def _cell_geodesics(vertices: np.ndarray, faces: np.ndarray | None, samples: np.ndarray
                     ) -> tuple[np.ndarray, np.ndarray]:
     """Cells from one multi-source Dijkstra, and sample distances over adjacent cells."""
-    graph = _edge_graph(vertices, faces)
+    # the mesh's edges, or a cloud's symmetrised k-nearest pairs, with Euclidean lengths
+    adjacency = ShapeGeometry(vertices, faces).surface_adjacency(GRAPH_NEIGHBOURS)
+    graph = surface_graph(vertices, adjacency)
     reach, _, nearest = csgraph.dijkstra(graph, directed=False, indices=samples,
                                          min_only=True, return_predecessors=True)
     cell_of_sample = np.full(len(vertices), -1, dtype=np.int64)

@@ -1,11 +1,14 @@
 """The surface graph: the points joined along the surface, each edge weighted by its length.
 
 The mesh edges, or, on a bare point cloud, each point joined to its ``k``
-nearest others (symmetrised). The one construction of the package: the
-shape's :meth:`~saliency.geometry.ShapeGeometry.surface_graph` (Tao's and
-Liu's patches) and Leifman's geodesics both use :func:`surface_graph`; only
+nearest others (symmetrised). The shape's
+:meth:`~saliency.geometry.ShapeGeometry.surface_graph` (Tao's and Liu's
+patches), Leifman's geodesics and the EMD metric's cells
+(:func:`metrics.emd.emd_support`) all use :func:`surface_graph`; only
 Leifman asks for its parts to be joined (``join_components=True``), so that
-every geodesic distance is finite.
+every geodesic distance is finite. (:mod:`metrics.geodesic`'s ``"graph"``
+distances keep their own k-nearest graph, unsymmetrised and weighted by the
+k-d tree's distances, so that no geodesic ground truth moves.)
 """
 
 from __future__ import annotations
