@@ -7,7 +7,8 @@ pixels as ground distance. On a surface the ground distance is the geodesic
 one, and the coarse grid is a set of farthest-point samples:
 
 1. ``n_samples`` vertices are drawn by farthest-point sampling (Euclidean,
-   starting at a vertex chosen by ``seed``);
+   :func:`saliency.geometry.farthest_point_sampling`, starting at a vertex
+   chosen by ``seed``);
 2. each vertex joins the cell of its geodesically nearest sample (one
    multi-source Dijkstra on the mesh's edge graph), and the ground distance
    between two samples is the shortest path over adjacent cells
@@ -50,6 +51,7 @@ from scipy.spatial import cKDTree
 from metrics.distribution import checked_pair, surface_distribution
 from metrics.geodesic import GRAPH_NEIGHBOURS, GeodesicMethod, truncated_geodesic_distances
 from metrics.surface import as_surface, surface_area
+from saliency.geometry import ShapeGeometry, farthest_point_sampling, surface_graph
 
 EmdGeodesics = Literal["cells", "exact", "heat", "graph"]
 EMD_METHODS: tuple[EmdGeodesics, ...] = ("cells", "exact", "heat", "graph")
@@ -82,32 +84,6 @@ class EmdSupport:
     @property
     def n_vertices(self) -> int:
         return len(self.cells)
-
-
-def farthest_point_samples(vertices: np.ndarray, n_samples: int, seed: int = 0) -> np.ndarray:
-    """Greedy Euclidean farthest-point sampling of vertex indices.
-
-    Parameters
-    ----------
-    vertices : (V, 3) float array
-    n_samples : int
-        Capped at ``V`` (then every vertex is a sample, in FPS order).
-    seed : int
-        Chooses the first sample.
-
-    Returns
-    -------
-    (min(n_samples, V),) int64 array of vertex indices, distinct as long as the vertices
-    hold that many distinct positions (coincident vertices are sampled last).
-    """
-    count = min(int(n_samples), len(vertices))
-    chosen = np.empty(count, dtype=np.int64)
-    chosen[0] = np.random.default_rng(seed).integers(len(vertices))
-    nearest = np.sum((vertices - vertices[chosen[0]]) ** 2, axis=1)
-    for k in range(1, count):  # a loop over samples; each step is vectorised over vertices
-        chosen[k] = int(np.argmax(nearest))
-        np.minimum(nearest, np.sum((vertices - vertices[chosen[k]]) ** 2, axis=1), out=nearest)
-    return chosen
 
 
 def emd_support(
@@ -162,7 +138,10 @@ def emd_support(
     area = surface_area(vertices, faces)
     if not area > 0:
         raise ValueError(f"mesh: {len(vertices)} vertices whose surface has no area")
-    samples = farthest_point_samples(vertices, n_samples, seed)
+    # the first sample drawn by the seed; coincident vertices are sampled last
+    samples = farthest_point_sampling(
+        vertices, min(int(n_samples), len(vertices)),
+        start=int(np.random.default_rng(seed).integers(len(vertices))), stop_at_coincident=False)
     if method == "cells":
         cells, between = _cell_geodesics(vertices, faces, samples)
     else:
@@ -177,26 +156,6 @@ def emd_support(
     return EmdSupport(samples, cells, between / np.sqrt(area))
 
 
-def _edge_graph(vertices: np.ndarray, faces: np.ndarray | None) -> sparse.csr_matrix:
-    """The mesh's edges (a point cloud's k-nearest-neighbour pairs) with Euclidean lengths."""
-    if faces is None:
-        k = min(GRAPH_NEIGHBOURS, len(vertices) - 1)
-        _, neighbours = cKDTree(vertices).query(vertices, k=k + 1)
-        starts = np.repeat(np.arange(len(vertices)), k)
-        ends = neighbours[:, 1:].ravel()
-    else:
-        pairs = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-        starts, ends = pairs[:, 0], pairs[:, 1]
-    lengths = np.linalg.norm(vertices[starts] - vertices[ends], axis=1)
-    keep = starts != ends
-    # a zero-length edge would vanish from the sparse matrix: give it a tiny length instead
-    lengths = np.maximum(lengths[keep], np.finfo(np.float64).tiny)
-    graph = sparse.coo_matrix((lengths, (starts[keep], ends[keep])),
-                              shape=(len(vertices), len(vertices))).tocsr()
-    graph.sum_duplicates()
-    return graph.maximum(graph.T).tocsr()
-
-
 def _nearest_sample_by_euclid(vertices: np.ndarray, samples: np.ndarray,
                               which: np.ndarray) -> np.ndarray:
     _, nearest = cKDTree(vertices[samples]).query(vertices[which])
@@ -206,7 +165,9 @@ def _nearest_sample_by_euclid(vertices: np.ndarray, samples: np.ndarray,
 def _cell_geodesics(vertices: np.ndarray, faces: np.ndarray | None, samples: np.ndarray
                     ) -> tuple[np.ndarray, np.ndarray]:
     """Cells from one multi-source Dijkstra, and sample distances over adjacent cells."""
-    graph = _edge_graph(vertices, faces)
+    # the mesh's edges, or a cloud's symmetrised k-nearest pairs, with Euclidean lengths
+    adjacency = ShapeGeometry(vertices, faces).surface_adjacency(GRAPH_NEIGHBOURS)
+    graph = surface_graph(vertices, adjacency)
     reach, _, nearest = csgraph.dijkstra(graph, directed=False, indices=samples,
                                          min_only=True, return_predecessors=True)
     cell_of_sample = np.full(len(vertices), -1, dtype=np.int64)
