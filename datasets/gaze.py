@@ -29,11 +29,14 @@ length; they are normalised on reading. Per model:
   without ``.txt``;
 * no participants (the files aggregate the viewers), hence no human baseline.
 
-``PATH`` is the folder holding the three split folders, or holding one
-folder that does (the GitHub archive unpacks as
-``3D_Mesh_Saliency_Prediction_PyTorch-master/``). Errors
+``PATH`` is the folder holding the split folders, or holding one folder
+that does (the GitHub archive unpacks as
+``3D_Mesh_Saliency_Prediction_PyTorch-master/``). Any of the three splits
+may be absent (the shared training archive holds ``dataset_train/`` only:
+validation and test are held out); :attr:`GazeDataset.splits` and
+``describe()`` say which were found, and ``classes`` are those. Errors
 (:class:`~datasets.io.InputError`, naming the file and line where there is
-one): a missing split folder, a split without ``.txt`` files, one name in two
+one): no split folder at all, a split without ``.txt`` files, one name in two
 splits, a line without exactly 8 numbers, a ``bin`` other than 0 or 1, a
 negative time, a zero normal, a model without any ``bin == 1`` point or
 without fixation time.
@@ -56,9 +59,22 @@ COLUMNS = "X Y Z NX NY NZ time bin"
 
 
 def find_gaze_root(folder: str | os.PathLike) -> Path:
-    """The folder holding ``dataset_train/``: ``folder`` or the only one a level below that does."""
-    return find_folder_holding(folder, SPLIT_FOLDER.format(SPLITS[0]), 1,
-                               "the gaze repository folder")
+    """The folder holding a ``dataset_<split>/``: ``folder`` or the only one a level below.
+
+    Raises
+    ------
+    InputError
+        No folder there holds any of the split folders.
+    """
+    for split in SPLITS:
+        try:
+            return find_folder_holding(folder, SPLIT_FOLDER.format(split), 1,
+                                       "the gaze repository folder")
+        except InputError:
+            continue
+    names = ", ".join(f"{SPLIT_FOLDER.format(split)}/" for split in SPLITS)
+    raise InputError(f"{Path(folder).expanduser()}: no gaze split folder ({names}) in it or "
+                     "a level below")
 
 
 def read_gaze_points(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np.ndarray,
@@ -109,10 +125,11 @@ class GazeDataset(Dataset):
         The folder holding the split folders.
     ids : list of str
         Model names, by split (train, val, test) then by name.
+    splits, classes : tuple of str
+        The splits found (their folders exist), in train, val, test order.
     """
 
     name = "gaze"
-    classes = SPLITS
     no_human_baseline = (
         "gaze: the files hold fixations accumulated over all viewers, no participant's own, "
         "so there is no 1-vs-all human baseline"
@@ -123,10 +140,11 @@ class GazeDataset(Dataset):
         self.root = find_gaze_root(folder)
         self._files: dict[str, tuple[str, Path]] = {}
         self.ignored: list[Path] = []
-        for split in SPLITS:
+        self.splits = tuple(split for split in SPLITS
+                            if (self.root / SPLIT_FOLDER.format(split)).is_dir())
+        self.classes = self.splits
+        for split in self.splits:
             split_folder = self.root / SPLIT_FOLDER.format(split)
-            if not split_folder.is_dir():
-                raise InputError(f"{self.root}: no {split_folder.name}/ folder")
             files = []
             for path in sorted(split_folder.iterdir()):
                 if path.is_dir() or path.name.startswith("."):
@@ -174,13 +192,16 @@ class GazeDataset(Dataset):
         return checksum_files(self.name, [path for _, path in self._files.values()], self.root)
 
     def describe(self) -> str:
-        counts = {split: 0 for split in SPLITS}
+        counts = dict.fromkeys(self.splits, 0)
         for split, _ in self._files.values():
             counts[split] += 1
         meshes = "present, not read" if (self.root / MESH_FOLDER).is_dir() else "absent"
+        absent = [split for split in SPLITS if split not in self.splits]
         lines = [
             f"gaze at {self.root}: {len(self.ids)} point clouds ("
-            + ", ".join(f"{split} {n}" for split, n in counts.items()) + ")",
+            + ", ".join(f"{split} {n}" for split, n in counts.items()) + ")"
+            + (f"; splits found: {', '.join(self.splits)}; absent: {', '.join(absent)}"
+               if absent else ""),
             f"  ground truth: fixation time / its maximum; positives: bin == 1; no faces "
             f"(point-cloud metrics); {MESH_FOLDER}/ {meshes}",
             "  human baseline (HS): not available, fixations are aggregated over viewers",

@@ -19,6 +19,7 @@ from saliency.peers import (
     UniformSaliency,
     WuSaliency,
 )
+from saliency.learned import LearnedSaliency
 from saliency.scs import SparseCodingSaliency
 
 METHODS: dict[str, type[SaliencyMethod]] = {
@@ -37,6 +38,7 @@ METHODS: dict[str, type[SaliencyMethod]] = {
         LiuSaliency,
         WuSaliency,
         LeifmanSaliency,
+        LearnedSaliency,
     )
 }
 

@@ -21,6 +21,7 @@ from collections.abc import Sequence
 from benchmarks import __version__
 from benchmarks.cli import (
     datasets_cmd,
+    fit_cmd,
     render_cmd,
     reports_cmd,
     robustness_cmd,
@@ -31,8 +32,8 @@ from benchmarks.cli import (
     view_cmd,
 )
 
-COMMAND_MODULES = (saliency_cmd, score_cmd, datasets_cmd, run_cmd, sweep_cmd, reports_cmd,
-                   render_cmd, robustness_cmd, view_cmd)
+COMMAND_MODULES = (saliency_cmd, score_cmd, datasets_cmd, run_cmd, fit_cmd, sweep_cmd,
+                   reports_cmd, render_cmd, robustness_cmd, view_cmd)
 
 
 def build_parser() -> argparse.ArgumentParser:

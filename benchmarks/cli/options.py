@@ -187,12 +187,13 @@ def resolve_run(text: str, runs_dir: Path = RUNS_DIR) -> Path:
 
 def execute(args: argparse.Namespace, specs: list[MethodSpec], name: str,
              extra_manifest: dict[str, Any] | None = None, history: bool = True,
-             dataset=None):
+             dataset=None, folds=None):
     """Run ``specs`` with the dataset and execution options of ``args``; print the summary.
 
     The run's lines go to the history unless ``--no-history`` or ``history=False``.
     ``dataset``: the one ``args`` names, when the caller has built it already
     (``pcsal reproduce``'s runs share one, so its checksum is computed once).
+    ``folds``: the fits of learned recipes (:mod:`benchmarks.runs.cross_validation`).
     """
     from benchmarks.reporting.history import append_history
     from benchmarks.runs.runner import load_run, run_benchmark
@@ -205,7 +206,7 @@ def execute(args: argparse.Namespace, specs: list[MethodSpec], name: str,
         dataset, specs, args.runs_dir / name, dataset_spec=args.dataset,
         dataset_options=options, model_ids=model_ids(args), seed=args.seed, jobs=args.jobs,
         backend=args.backend, scheduler=args.scheduler, cache=cache, progress=not args.quiet,
-        extra_manifest=extra_manifest, **metric_options(args),
+        extra_manifest=extra_manifest, folds=folds, **metric_options(args),
     )
     print(summary.describe())
     print(f"wrote {summary.run_dir} in {time.perf_counter() - start:.1f} s")

@@ -17,6 +17,7 @@ from benchmarks.cli.options import (
     default_run_name,
     execute,
     make_dataset,
+    model_ids,
     print_summary,
 )
 from benchmarks.cli.sweep_cmd import SWEEP_FUSIONS, SWEEP_LAMS
@@ -36,7 +37,23 @@ if TYPE_CHECKING:
 
 def cmd_run(args: argparse.Namespace) -> int:
     specs = parse_spec_list(args.methods or [DEFAULT_METHODS])
-    run, summary = execute(args, specs, args.name or default_run_name("", args.dataset))
+    name = args.name or default_run_name("", args.dataset)
+    dataset = folds = None
+    if args.cv is not None or args.train is not None:
+        from benchmarks.runs.cache import MapCache
+        from benchmarks.runs.cross_validation import prepare_learned
+
+        dataset = make_dataset(args.dataset, dataset_options(args))
+        train = make_dataset(args.train, {}) if args.train else None
+        folds = prepare_learned(
+            dataset, model_ids(args) or list(dataset.ids), specs, args.runs_dir / name,
+            cv=args.cv, group=args.group, train=train, train_spec=args.train or "",
+            seed=args.seed, cache=MapCache(args.cache_dir, enabled=not args.no_cache),
+            dataset_spec=args.dataset)
+        print(f"fitted {len(folds.fits)} learned model(s): " + (
+            f"{folds.plan.k} folds grouped by {folds.plan.group}" if args.cv else
+            f"on {args.train}") + f" (folds: {args.runs_dir / name / 'folds.csv'})")
+    run, summary = execute(args, specs, name, dataset=dataset, folds=folds)
     print_summary(run)
     if args.report:
         from benchmarks.reporting.report import write_report
@@ -130,6 +147,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_metric_options(run)
     add_execution_options(run)
     run.add_argument("--report", action="store_true", help="also write the report folder")
+    learned = run.add_argument_group(
+        "learned methods", "a learned recipe (learned:features=...,target=...,estimator=..., "
+        "no model=) is fitted by the run, never on the models it scores")
+    learned.add_argument("--cv", type=int, metavar="K",
+                         help="K-fold cross-validation: each fold's models are scored by a fit "
+                              "on the other folds")
+    learned.add_argument("--group", choices=("model", "class"), default="model",
+                         help="what a fold keeps together (default model; class: no class is "
+                              "in a fold's training and scored models at once)")
+    learned.add_argument("--train", metavar="SPEC",
+                         help="fit on this dataset instead, and score every run model")
     run.set_defaults(func=cmd_run)
 
     reproduce = subparsers.add_parser(

@@ -39,6 +39,7 @@ from tqdm.auto import tqdm
 
 import metrics
 from benchmarks.runs.cache import MapCache, cache_key, code_version
+from benchmarks.runs.cross_validation import FoldSpecs, check_not_trained_on
 from benchmarks.runs.manifest import build_manifest, read_manifest, write_manifest
 from benchmarks.runs.specs import GOLD, HUMAN, MethodSpec
 from benchmarks.runs.warm_up import warm_up, warm_up_in_workers
@@ -576,6 +577,7 @@ def run_benchmark(
     metric_names: Sequence[str] | None = None,
     weighting: Weighting = "area",
     protocol: str | Protocol = DEFAULT_PROTOCOL,
+    folds: FoldSpecs | None = None,
 ) -> RunSummary:
     """Score ``specs`` on ``dataset`` and write the run folder.
 
@@ -620,6 +622,12 @@ def run_benchmark(
     protocol : str or Protocol
         The scoring protocol (:mod:`metrics.protocols`; default ``mit``),
         recorded in the manifest's ``scoring`` when it is not the default.
+    folds : FoldSpecs, optional
+        The fits of the learned recipes among ``specs``
+        (:func:`benchmarks.runs.cross_validation.prepare_learned`): each model
+        is scored by its fold's; recorded in the manifest's ``cross_validation``.
+        A recipe without one, or a model file fitted on a scored shape, is
+        refused (:func:`~benchmarks.runs.cross_validation.check_not_trained_on`).
 
     Returns
     -------
@@ -657,6 +665,9 @@ def run_benchmark(
     if not scored and human:
         raise ValueError(f"method {human[0]}: dataset {dataset.name!r} has no ground truth")
     _check_specs(dataset, specs, dataset.load(ids[0]), ids, protocol)
+    check_not_trained_on(dataset, ids, specs, folds)
+    if folds is not None:
+        extra_manifest = {**(extra_manifest or {}), "cross_validation": folds.manifest()}
     checksum = dataset.cached_checksum()
     previous = read_manifest(run_dir) if (run_dir / "manifest.json").exists() else None
     if previous is not None and previous["dataset"]["checksum"] != checksum:
@@ -707,6 +718,7 @@ def run_benchmark(
         if not pending:
             done[model_id] = rows
         else:
+            pending = folds(model_id, pending) if folds is not None else pending
             tasks.append(ModelTask(dataset, model_id, pending, reference, seed,
                                    str(cache.root), cache.enabled, tuple(chosen_metrics),
                                    weighting, protocol))

@@ -57,16 +57,23 @@ class MethodSpec:
         listed here, see :meth:`resolved_params`.
     directory : Path or None
         Folder of ``<id>.val`` files (file kind only).
+    shown_as : str or None
+        The label to show instead of the spec's own: a cross-validation fold's
+        fit of a learned recipe is shown as the recipe
+        (:mod:`benchmarks.runs.cross_validation`), its ``params`` say which fit.
     """
 
     kind: str
     name: str
     params: dict[str, Any] = field(default_factory=dict)
     directory: Path | None = None
+    shown_as: str | None = None
 
     @property
     def label(self) -> str:
         """Canonical spec string, the ``method`` column of result tables."""
+        if self.shown_as is not None:
+            return self.shown_as
         if self.kind == "file":
             return self.name
         if self.kind == "published":

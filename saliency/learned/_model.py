@@ -1,0 +1,306 @@
+"""A fitted per-point model and its file: plain arrays and JSON, never a pickle.
+
+**Why not a pickle (or skops).** Loading a pickle runs whatever code the
+file names, so a model file shared with a run would be a way to run code.
+scikit-learn's two estimators used here reduce to a few arrays, so the file
+holds only those, and loading it (``numpy.load(allow_pickle=False)`` and
+``json.loads``) cannot run anything; scikit-learn is not even needed to
+predict, and a file outlives scikit-learn's private layouts.
+
+* ``hgb``: :class:`~sklearn.ensemble.HistGradientBoostingClassifier`
+  (target ``positives``) or ``...Regressor`` (target ``map``), fixed
+  settings (:data:`HGB_SETTINGS`, no search). Each tree is stored as its
+  node arrays (feature, threshold, missing-go-left, children, leaf flag,
+  value); prediction walks every tree for all points at once, one depth
+  level per step (numeric splits ``x <= threshold`` go left, NaN follows
+  ``missing_go_to_left``), exactly as scikit-learn's predictor does.
+* ``linear``: standardised features and :class:`~sklearn.linear_model.LogisticRegression`
+  (``positives``) or :class:`~sklearn.linear_model.Ridge` (``map``):
+  mean, scale, coefficients, intercept.
+
+The output is a probability (``positives``: the logistic of the raw
+score) or the regressed map clipped to [0, 1] (``map``).
+
+A file is an ``.npz`` whose ``header`` entry is JSON: the format, the pcsal
+version, the estimator, the target, the feature set and its column names,
+and what it was trained on (dataset, checksum, model ids and the content
+hashes of their shapes: what the runner checks for leakage). Errors
+(corrupt file, other format, other pcsal version, other feature set) are
+``ValueError`` naming the file and both sides.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import zipfile
+from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+FORMAT = "pcsal-learned/1"
+ESTIMATORS = ("hgb", "linear")
+TARGETS = ("map", "positives")
+HGB_SETTINGS = {"max_iter": 200, "learning_rate": 0.1, "max_leaf_nodes": 31,
+                "min_samples_leaf": 200, "l2_regularization": 1.0, "early_stopping": False}
+"""Fixed HistGradientBoosting settings (chosen before any score was seen; no search)."""
+LINEAR_C = 1.0
+"""Inverse regularisation of the logistic regression (Ridge: ``alpha = 1 / LINEAR_C``)."""
+PREDICT_BLOCK = 8192
+"""Points walked through the trees at once (memory: block x trees int64 node indices)."""
+
+
+def pcsal_version() -> str:
+    """The installed pcsal version (``"unknown"`` outside an install)."""
+    try:
+        return version("pcsal")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    """Hex SHA-256 of a file's bytes."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _expit(values: np.ndarray) -> np.ndarray:
+    return 0.5 * (1.0 + np.tanh(0.5 * values))
+
+
+@dataclass
+class LearnedModel:
+    """A fitted model: its arrays and its header.
+
+    Attributes
+    ----------
+    estimator : {"hgb", "linear"}
+    target : {"map", "positives"}
+    features : str
+        Canonical feature-set text (:func:`saliency.learned.feature_set_text`).
+    columns : list of str
+        Feature column names, in matrix order.
+    arrays : dict of str -> ndarray
+        The estimator's arrays (see the module docstring).
+    info : dict
+        Training record (dataset, checksum, model ids, shape hashes, seed,
+        sizes), copied into the header.
+    """
+
+    estimator: str
+    target: str
+    features: str
+    columns: list[str]
+    arrays: dict[str, np.ndarray]
+    info: dict[str, Any] = field(default_factory=dict)
+    pcsal: str = field(default_factory=pcsal_version)
+
+    # ------------------------------------------------------------------ predict
+    def predict(self, matrix: np.ndarray) -> np.ndarray:
+        """(N,) float64 in [0, 1] from an (N, F) feature matrix with ``columns``.
+
+        Raises
+        ------
+        ValueError
+            A matrix with another number of columns.
+        """
+        matrix = np.asarray(matrix, dtype=np.float64)
+        if matrix.ndim != 2 or matrix.shape[1] != len(self.columns):
+            raise ValueError(f"features: expected (N, {len(self.columns)}) columns "
+                             f"{self.columns}, got shape {matrix.shape}")
+        raw = self._raw_hgb(matrix) if self.estimator == "hgb" else self._raw_linear(matrix)
+        return _expit(raw) if self.target == "positives" else np.clip(raw, 0.0, 1.0)
+
+    def _raw_linear(self, matrix: np.ndarray) -> np.ndarray:
+        a = self.arrays
+        return ((matrix - a["mean"]) / a["scale"]) @ a["coef"] + float(a["intercept"])
+
+    def _raw_hgb(self, matrix: np.ndarray) -> np.ndarray:
+        a = self.arrays
+        roots = a["tree_offsets"][:-1]
+        out = np.empty(len(matrix))
+        for start in range(0, len(matrix), PREDICT_BLOCK):
+            block = matrix[start:start + PREDICT_BLOCK]
+            rows = np.arange(len(block))[:, None]
+            node = np.broadcast_to(roots, (len(block), len(roots))).copy()
+            for _ in range(int(a["max_depth"])):
+                leaf = a["leaf"][node]
+                if leaf.all():
+                    break
+                x = block[rows, a["feature"][node]]
+                left = np.where(np.isnan(x), a["missing_left"][node], x <= a["threshold"][node])
+                node = np.where(leaf, node, np.where(left, a["left"][node], a["right"][node]))
+            out[start:start + len(block)] = a["value"][node].sum(axis=1)
+        return out + float(a["baseline"])
+
+    # ------------------------------------------------------------ importances
+    def importances(self) -> dict[str, float]:
+        """Column -> share of the total split gain (hgb) or of ``|coef|`` (linear), sums to 1."""
+        a = self.arrays
+        if self.estimator == "hgb":
+            split = ~a["leaf"]
+            totals = np.bincount(a["feature"][split], weights=a["gain"][split],
+                                 minlength=len(self.columns))
+        else:
+            totals = np.abs(a["coef"])
+        totals = totals / totals.sum() if totals.sum() > 0 else totals
+        return {name: float(value) for name, value in zip(self.columns, totals, strict=True)}
+
+    # -------------------------------------------------------------- the file
+    def header(self) -> dict[str, Any]:
+        return {"format": FORMAT, "pcsal": self.pcsal, "estimator": self.estimator,
+                "target": self.target, "features": self.features, "columns": self.columns,
+                "training": self.info}
+
+    def to_bytes(self) -> bytes:
+        buffer = io.BytesIO()
+        header = np.array(json.dumps(self.header(), sort_keys=True))
+        np.savez_compressed(buffer, header=header, **self.arrays)
+        return buffer.getvalue()
+
+
+def read_model(path: str | os.PathLike) -> LearnedModel:
+    """Read a model file written by :func:`saliency.learned.write_model`.
+
+    Raises
+    ------
+    ValueError
+        Not a readable model file (corrupt, truncated, another format), or
+        one written by another pcsal version (naming both versions).
+    FileNotFoundError
+        No such file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"learned model {path}: no such file (fit one with pcsal fit)")
+    try:
+        with np.load(path, allow_pickle=False) as stored:
+            header = json.loads(str(stored["header"]))
+            arrays = {key: stored[key] for key in stored.files if key != "header"}
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile,
+            json.JSONDecodeError) as exc:
+        raise ValueError(f"learned model {path}: not a readable model file "
+                         f"({type(exc).__name__}: {exc})") from None
+    if not isinstance(header, dict) or header.get("format") != FORMAT:
+        found = header.get("format") if isinstance(header, dict) else type(header).__name__
+        raise ValueError(f"learned model {path}: format {found!r}, expected {FORMAT!r}")
+    installed = pcsal_version()
+    if header.get("pcsal") != installed:
+        raise ValueError(f"learned model {path}: written by pcsal {header.get('pcsal')}, but "
+                         f"this is pcsal {installed}; fit it again with this version")
+    needed = {"hgb": ("tree_offsets", "feature", "threshold", "missing_left", "left", "right",
+                      "leaf", "value", "gain", "baseline", "max_depth"),
+              "linear": ("mean", "scale", "coef", "intercept")}.get(header.get("estimator"))
+    if needed is None or header.get("target") not in TARGETS or any(
+            key not in arrays for key in needed):
+        raise ValueError(f"learned model {path}: incomplete (estimator "
+                         f"{header.get('estimator')!r}, target {header.get('target')!r}, "
+                         f"arrays {sorted(arrays)})")
+    return LearnedModel(header["estimator"], header["target"], header["features"],
+                        list(header["columns"]), arrays, header.get("training", {}),
+                        header["pcsal"])
+
+
+def write_model(model: LearnedModel, path: str | os.PathLike) -> Path:
+    """Write ``model`` atomically; returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
+    try:
+        partial.write_bytes(model.to_bytes())
+        os.replace(partial, path)
+    finally:
+        partial.unlink(missing_ok=True)
+    return path
+
+
+# ---------------------------------------------------------------------- fitting
+
+
+def fit_model(matrix: np.ndarray, target: np.ndarray, *, estimator: str, target_kind: str,
+              features: str, columns: list[str], weights: np.ndarray | None = None,
+              seed: int = 0, info: dict[str, Any] | None = None) -> LearnedModel:
+    """Fit one estimator on rows of features and their targets.
+
+    Parameters
+    ----------
+    matrix : (M, F) float array
+        Feature rows (of every training shape, stacked).
+    target : (M,) float array
+        The ground-truth map value (``target_kind="map"``, in [0, 1]) or 0/1
+        (``"positives"``).
+    estimator : {"hgb", "linear"}
+    weights : (M,) float array, optional
+        Row weights (the benchmark layer gives every shape the same total).
+    seed : int
+        The estimator's ``random_state``: fitting is deterministic under it.
+
+    Raises
+    ------
+    ValueError
+        An unknown estimator or target, mismatched shapes, or a ``positives``
+        target with one class only.
+    """
+    if estimator not in ESTIMATORS:
+        raise ValueError(f"estimator: expected one of {', '.join(ESTIMATORS)}, got {estimator!r}")
+    if target_kind not in TARGETS:
+        raise ValueError(f"target: expected one of {', '.join(TARGETS)}, got {target_kind!r}")
+    matrix = np.asarray(matrix, dtype=np.float64)
+    target = np.asarray(target, dtype=np.float64)
+    if matrix.ndim != 2 or matrix.shape != (len(target), len(columns)):
+        raise ValueError(f"fit: {matrix.shape} features for {len(target)} targets and "
+                         f"{len(columns)} columns")
+    classify = target_kind == "positives"
+    if classify and len(np.unique(target)) < 2:
+        raise ValueError("target positives: the training rows hold one class only")
+    fit = _fit_hgb if estimator == "hgb" else _fit_linear
+    arrays = fit(matrix, target, weights, classify, seed)
+    return LearnedModel(estimator, target_kind, features, list(columns), arrays,
+                        {**(info or {}), "rows": len(target), "seed": seed})
+
+
+def _fit_hgb(matrix, target, weights, classify, seed) -> dict[str, np.ndarray]:
+    from sklearn.ensemble import HistGradientBoostingClassifier, HistGradientBoostingRegressor
+
+    cls = HistGradientBoostingClassifier if classify else HistGradientBoostingRegressor
+    fitted = cls(**HGB_SETTINGS, random_state=seed).fit(matrix, target, sample_weight=weights)
+    trees = [predictor.nodes for iteration in fitted._predictors for predictor in iteration]
+    if any(nodes["is_categorical"].any() for nodes in trees):
+        raise ValueError("hgb: categorical splits cannot be stored")
+    sizes = np.array([len(nodes) for nodes in trees], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(sizes)])
+    nodes = np.concatenate(trees)
+    shift = np.repeat(offsets[:-1], sizes)
+    return {
+        "tree_offsets": offsets,
+        "feature": nodes["feature_idx"].astype(np.int64),
+        "threshold": nodes["num_threshold"].astype(np.float64),
+        "missing_left": nodes["missing_go_to_left"].astype(bool),
+        "left": nodes["left"].astype(np.int64) + shift,
+        "right": nodes["right"].astype(np.int64) + shift,
+        "leaf": nodes["is_leaf"].astype(bool),
+        "value": nodes["value"].astype(np.float64),
+        "gain": np.nan_to_num(nodes["gain"].astype(np.float64)),
+        "baseline": np.asarray(float(np.ravel(fitted._baseline_prediction)[0])),
+        "max_depth": np.asarray(int(nodes["depth"].max()) + 1),
+    }
+
+
+def _fit_linear(matrix, target, weights, classify, seed) -> dict[str, np.ndarray]:
+    from sklearn.linear_model import LogisticRegression, Ridge
+
+    mean = matrix.mean(axis=0)
+    scale = matrix.std(axis=0)
+    scale[scale == 0] = 1.0
+    scaled = (matrix - mean) / scale
+    if classify:
+        fitted = LogisticRegression(C=LINEAR_C, max_iter=1000, random_state=seed)
+    else:
+        fitted = Ridge(alpha=1.0 / LINEAR_C, random_state=seed)
+    fitted.fit(scaled, target, sample_weight=weights)
+    return {"mean": mean, "scale": scale, "coef": np.ravel(fitted.coef_).astype(np.float64),
+            "intercept": np.asarray(float(np.ravel(fitted.intercept_)[0]))}
