@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from saliency.base import SaliencyMethod
+from saliency.learned import LearnedSaliency
 from saliency.peers import (
     ClusterSaliency,
     CovarianceSaliency,
@@ -19,7 +20,6 @@ from saliency.peers import (
     UniformSaliency,
     WuSaliency,
 )
-from saliency.learned import LearnedSaliency
 from saliency.scs import SparseCodingSaliency
 
 METHODS: dict[str, type[SaliencyMethod]] = {

@@ -39,7 +39,7 @@ from benchmarks.runs.fitting import Recipe, fit_recipe, model_features, write_fi
 from benchmarks.runs.specs import MethodSpec
 from datasets.io import atomic_write
 from datasets.model import Dataset
-from saliency.learned import LearnedSaliency, file_sha256
+from saliency.learned import FeatureSet, LearnedSaliency, file_sha256, parse_feature_set
 
 GROUPS = ("model", "class")
 LEARNED = LearnedSaliency.name
@@ -160,8 +160,12 @@ def _recipe_folder(spec: MethodSpec) -> str:
 def prepare_learned(dataset: Dataset, model_ids: Sequence[str], specs: Sequence[MethodSpec],
                     run_dir: Path, *, cv: int | None = None, group: str = "model",
                     train: Dataset | None = None, train_spec: str = "", seed: int = 0,
-                    cache: MapCache | None = None, dataset_spec: str = "") -> FoldSpecs:
+                    cache: MapCache | None = None, dataset_spec: str = "",
+                    jobs: int = 1) -> FoldSpecs:
     """Fit every recipe of ``specs`` per fold (``cv``) or once on ``train``; see the module.
+
+    ``jobs`` joblib workers compute the models' feature rows into the cache
+    first (the fits then read them).
 
     Raises
     ------
@@ -182,6 +186,12 @@ def prepare_learned(dataset: Dataset, model_ids: Sequence[str], specs: Sequence[
     else:
         plan = FoldPlan(1, "train", seed, dict.fromkeys(ids, 0), dict.fromkeys(ids, "scored"))
     hook = FoldSpecs(plan)
+    needed = [parse_feature_set(Recipe.of(spec.params).features) for spec in recipes]
+    union = FeatureSet(tuple(g for g in ("invariant", "pose") if any(g in f.groups for f in
+                                                                     needed)),
+                       tuple(dict.fromkeys(m for f in needed for m in f.maps)))
+    cache_features(train if train is not None else dataset,
+                   list(train.ids) if train is not None else ids, union, cache, jobs)
     for spec in recipes:
         recipe = Recipe.of(spec.params)
         for fold in range(plan.k):
@@ -206,6 +216,26 @@ def prepare_learned(dataset: Dataset, model_ids: Sequence[str], specs: Sequence[
     return hook
 
 
+def _cache_model_features(dataset: Dataset, model_id: str, features: FeatureSet,
+                          cache_root: str) -> None:
+    model_features(dataset.load(model_id), features, MapCache(cache_root))
+
+
+def cache_features(dataset: Dataset, model_ids: Sequence[str], features: FeatureSet,
+                   cache: MapCache, jobs: int = 1) -> None:
+    """Compute every model's feature rows into ``cache`` (``jobs`` joblib workers)."""
+    if not cache.enabled:
+        return
+    if jobs == 1:
+        for model_id in model_ids:
+            _cache_model_features(dataset, model_id, features, str(cache.root))
+        return
+    from joblib import Parallel, delayed
+
+    Parallel(n_jobs=jobs)(delayed(_cache_model_features)(dataset, i, features, str(cache.root))
+                          for i in model_ids)
+
+
 def store_fold_maps(dataset: Dataset, hook: FoldSpecs, cache: MapCache, seed: int) -> None:
     """Each fold's predictions from the cached feature rows, stored under the key the runner
     looks up for its fit's spec: the run then computes no feature twice (a fit has computed
@@ -214,7 +244,7 @@ def store_fold_maps(dataset: Dataset, hook: FoldSpecs, cache: MapCache, seed: in
     import time
 
     from benchmarks.runs.cache import cache_key, code_version
-    from saliency.learned import parse_feature_set, read_model
+    from saliency.learned import read_model
 
     code = code_version(LearnedSaliency)
     for (_, fold), fit in hook.fits.items():

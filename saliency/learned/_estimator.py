@@ -121,7 +121,7 @@ class LearnedSaliency(SaliencyMethod):
 
     def get_params(self) -> dict[str, Any]:
         params = super().get_params()
-        if params["model"] is not None and params["model_sha256"] is None and Path(
+        if isinstance(params["model"], str) and params["model_sha256"] is None and Path(
                 params["model"]).is_file():
             params["model_sha256"] = file_sha256(params["model"])
         return params

@@ -51,6 +51,10 @@ HGB_SETTINGS = {"max_iter": 200, "learning_rate": 0.1, "max_leaf_nodes": 31,
 """Fixed HistGradientBoosting settings (chosen before any score was seen; no search)."""
 LINEAR_C = 1.0
 """Inverse regularisation of the logistic regression (Ridge: ``alpha = 1 / LINEAR_C``)."""
+SIGNIFICANT_DIGITS = 9
+"""Features are rounded to this many significant digits before a fit and a prediction, so
+that round-off (a permuted or rescaled input: 1e-14) does not flip a split whose threshold
+is a training value."""
 PREDICT_BLOCK = 8192
 """Points walked through the trees at once (memory: block x trees int64 node indices)."""
 
@@ -66,6 +70,16 @@ def pcsal_version() -> str:
 def file_sha256(path: str | os.PathLike) -> str:
     """Hex SHA-256 of a file's bytes."""
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def rounded(matrix: np.ndarray) -> np.ndarray:
+    """``matrix`` rounded to :data:`SIGNIFICANT_DIGITS` significant digits (0 stays 0)."""
+    matrix = np.asarray(matrix, dtype=np.float64)
+    with np.errstate(divide="ignore"):
+        exponent = np.floor(np.log10(np.abs(matrix)))
+    exponent[~np.isfinite(exponent)] = 0.0
+    scale = 10.0 ** (SIGNIFICANT_DIGITS - 1 - exponent)
+    return np.round(matrix * scale) / scale
 
 
 def _expit(values: np.ndarray) -> np.ndarray:
@@ -112,6 +126,7 @@ class LearnedModel:
         if matrix.ndim != 2 or matrix.shape[1] != len(self.columns):
             raise ValueError(f"features: expected (N, {len(self.columns)}) columns "
                              f"{self.columns}, got shape {matrix.shape}")
+        matrix = rounded(matrix)
         raw = self._raw_hgb(matrix) if self.estimator == "hgb" else self._raw_linear(matrix)
         return _expit(raw) if self.target == "positives" else np.clip(raw, 0.0, 1.0)
 
@@ -249,7 +264,7 @@ def fit_model(matrix: np.ndarray, target: np.ndarray, *, estimator: str, target_
         raise ValueError(f"estimator: expected one of {', '.join(ESTIMATORS)}, got {estimator!r}")
     if target_kind not in TARGETS:
         raise ValueError(f"target: expected one of {', '.join(TARGETS)}, got {target_kind!r}")
-    matrix = np.asarray(matrix, dtype=np.float64)
+    matrix = rounded(matrix)
     target = np.asarray(target, dtype=np.float64)
     if matrix.ndim != 2 or matrix.shape != (len(target), len(columns)):
         raise ValueError(f"fit: {matrix.shape} features for {len(target)} targets and "

@@ -40,6 +40,10 @@ PERMUTATION_EXCEPTIONS = {
     "rs": "same map",
     # the seeded reference sample picks point indices, so a permutation picks other points
     "ls": 0.9,
+    # its features are equivariant to round-off (1e-14), but a tree's threshold can be a
+    # training value itself (a bin edge at a quantile): round-off flips that split for a few
+    # points (max difference 0.06, r > 0.999 measured)
+    "learned": 0.99,
 }
 """Method -> what holds instead of exact equivariance (a minimum Pearson r, or "same map")."""
 
@@ -47,6 +51,7 @@ SIMILARITY_TOLERANCE = {
     # the icosphere has vertex pairs exactly 2σ apart: rounding moves a few in or out of
     # the truncated Gaussian (max difference 4e-4 measured)
     "lee": 5e-3,
+    "learned": 0.1,  # round-off at a tree threshold (PERMUTATION_EXCEPTIONS)
 }
 """Method -> absolute tolerance under translation with uniform scale (default :data:`EXACT`)."""
 
@@ -55,6 +60,7 @@ ROTATION_CORRELATION = {
     "lee": 0.98,  # ε is a fraction of the axis-aligned bounding-box diagonal (r 0.999)
     "pw": 0.85,  # Cholesky factors of Q C Qᵀ are not those of C (r 0.90-0.96 measured)
     "ss": 0.7,  # axis-aligned clustering grid of the simplification (r 0.77 measured)
+    "learned": 0.95,  # invariant features (FPFH, PCA, quadrics, geodesics); trees as above
     # per-axis min-max scaling of the normal channels and the L1 residual (SCS's Notes):
     # r from -0.38 to 0.81 over three random rotations of this shape; nothing to assert
     "scs": None,
@@ -85,10 +91,27 @@ def shape() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return vertices * jitter[:, None], faces, height
 
 
+@pytest.fixture(scope="module")
+def learned_model(shape, tmp_path_factory) -> str:
+    """A ``learned`` model file fitted on the shape itself (target: the spikes' height), so
+    that the checks see a real map; the method's own tests check fitting and the file."""
+    from saliency.geometry import ShapeGeometry
+    from saliency.learned import feature_matrix, fit_model, parse_feature_set, write_model
+
+    vertices, _, height = shape
+    features = parse_feature_set("invariant")
+    matrix = feature_matrix(ShapeGeometry(vertices), features)
+    fitted = fit_model(matrix, height / height.max(), estimator="hgb", target_kind="map",
+                       features=features.text(), columns=features.names)
+    return str(write_model(fitted, tmp_path_factory.mktemp("learned") / "spiky.npz"))
+
+
 @pytest.fixture(scope="module", params=NAMES)
 def case(request, shape) -> Case:
     name = request.param
     params = FAST_PARAMS.get(name, {})
+    if name == "learned":
+        params = {"model": request.getfixturevalue("learned_model")}
     vertices, faces, height = shape
     mesh_method = METHODS[name].needs_faces or METHODS[name].cloud_variant
     faces = faces if mesh_method else None
