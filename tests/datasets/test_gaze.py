@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import zipfile
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -146,8 +147,8 @@ def test_a_model_without_positives_is_an_error(tmp_path):
             (r / "dataset_val" / "cow.txt").read_bytes()), "model 'cow' is also in dataset_val/"),
         (lambda r: [p.unlink() for p in (r / "dataset_val").iterdir()],
          r"dataset_val: no <name>\.txt model files"),
-        (lambda r: (r / "dataset_val").rename(r / "validation"), "no dataset_val/ folder"),
-        (lambda r: (r / "dataset_train").rename(r / "train"), "no dataset_train/ folder here"),
+        (lambda r: [(r / f"dataset_{s}").rename(r / s) for s in ("train", "val", "test")],
+         r"no gaze split folder \(dataset_train/, dataset_val/, dataset_test/\)"),
     ],
 )
 def test_construction_errors(tmp_path, change, message):
@@ -209,3 +210,15 @@ def test_gaze_without_data_says_how_to_get_it(tmp_path, monkeypatch):
     monkeypatch.setenv("PCSAL_DATA_DIR", str(tmp_path))
     with pytest.raises(ValueError, match=r"run `pcsal datasets fetch gaze` first"):
         get_dataset("gaze")
+
+
+@pytest.mark.parametrize("kept", [("train",), ("val", "test"), ("test",)])
+def test_a_folder_with_only_some_splits_says_which_it_found(tmp_path, kept):
+    root = make_gaze(tmp_path)
+    for split in {"train", "val", "test"} - set(kept):
+        shutil.rmtree(root / f"dataset_{split}")
+    dataset = GazeDataset(tmp_path)
+    assert dataset.splits == dataset.classes == tuple(kept)
+    assert {dataset.class_of(i) for i in dataset.ids} == set(kept)
+    absent = [s for s in ("train", "val", "test") if s not in kept]
+    assert f"splits found: {', '.join(kept)}; absent: {', '.join(absent)}" in dataset.describe()
