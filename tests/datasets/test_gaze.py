@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import io
-import zipfile
 import shutil
+import zipfile
 from pathlib import Path
 
 import numpy as np

@@ -62,7 +62,7 @@ def test_the_default_set_is_rotation_invariant_and_pose_is_not():
 
 def test_declared_invariance_holds_under_rotation(spiky):
     """Columns declared invariant keep their values on the rotated shape; x, y, z do not."""
-    vertices, faces, _ = spiky
+    vertices = spiky[0]
     features = parse_feature_set("invariant,pose")
     rotation = Rotation.from_euler("zyx", [0.4, 1.2, -0.7]).as_matrix()
     before = feature_matrix(ShapeGeometry(vertices), features)
@@ -156,7 +156,7 @@ def test_the_method_predicts_with_the_file(spiky, model_file):
 
 
 def test_errors_name_the_file_and_both_sides(spiky, model_file, tmp_path, monkeypatch):
-    fitted, path = model_file
+    path = model_file[1]
     vertices, _, _ = spiky
     with pytest.raises(ValueError, match="no model file"):
         make_method("learned").compute(vertices)
@@ -197,5 +197,5 @@ def test_a_file_whose_columns_are_not_this_versions_is_refused(spiky, rows, tmp_
 
 
 def test_a_stacked_map_missing_for_a_shape_is_a_clear_error(spiky):
-    with pytest.raises(ValueError, match="stacked map of 'lee' is missing.*needs a triangle mesh"):
+    with pytest.raises(ValueError, match=r"stacked map of 'lee' is missing.*needs a triangle mesh"):
         feature_matrix(ShapeGeometry(spiky[0]), parse_feature_set("maps:lee"))
