@@ -78,7 +78,8 @@ def test_peer_counts_are_the_registry(doc):
     counts = re.findall(r"\b(\w+)\s+peer\s+methods", _text(doc))
     numbers = [NUMBER_WORDS[word.lower()] for word in counts if word.lower() in NUMBER_WORDS]
     assert numbers, f"{doc} says nowhere how many peer methods there are"
-    assert set(numbers) == {len(METHODS) - 1}, f"{doc}: {counts} peer methods"
+    peers = [cls for cls in METHODS.values() if cls.__module__.startswith("saliency.peers")]
+    assert set(numbers) == {len(peers)}, f"{doc}: {counts} peer methods"
 
 
 @pytest.mark.parametrize("doc", DOCS)
