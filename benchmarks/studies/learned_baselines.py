@@ -155,13 +155,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("reports/learned"))
     parser.add_argument("--runs-dir", type=Path, default=Path("reports/runs"))
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--only", help="comma-separated study names")
+    parser.add_argument("--only", help="comma-separated study names, run in that order")
     parser.add_argument("--report-only", action="store_true", help="do not run, only report")
     args = parser.parse_args(argv)
     chosen = studies(shared_data_home())
     if args.only:
-        wanted = set(args.only.split(","))
-        chosen = [study for study in chosen if study.name in wanted]
+        by_name = {study.name: study for study in chosen}
+        chosen = [by_name[name] for name in args.only.split(",")]  # in the order given
     sections, numbers = [], {}
     for study in chosen:
         run_dir = args.runs_dir / f"learned_{study.name}"

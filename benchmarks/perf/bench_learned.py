@@ -1,0 +1,68 @@
+"""Cost of the learned method: fitting on 190 models' cached feature rows, and predicting.
+
+* ``test_fit_190_models``: one fit of the fixed HistGradientBoosting on the rows a
+  190-model fit sees (2,000 rows a model, the 17 invariant columns plus 5 stacked
+  maps; the features are cached, so a fit is this), with its peak Python
+  memory (``tracemalloc``) printed; the issue's budget is 5 minutes on 2 cores.
+* ``test_predict_against_scs``: ``learned`` (invariant features) and ``scs`` on
+  the same 20,000-point cloud; the budget is the features' cost plus 2x SCS.
+
+Run: ``pytest benchmarks/perf/bench_learned.py --benchmark-only -s``.
+"""
+
+from __future__ import annotations
+
+import tracemalloc
+
+import numpy as np
+
+from datasets.synthetic import bumpy_sphere_cloud
+from saliency import make_method
+from saliency.geometry import ShapeGeometry
+from saliency.learned import feature_matrix, fit_model, parse_feature_set, write_model
+
+FEATURES = "invariant+maps:lee+leifman+wu+cs+liu"
+
+
+def test_fit_190_models(benchmark):
+    features = parse_feature_set(FEATURES)
+    rng = np.random.default_rng(0)
+    matrix = rng.normal(size=(190 * 2000, len(features.names)))
+    target = 1 / (1 + np.exp(-matrix[:, 0] - 0.5 * matrix[:, -1])) + 0.1 * rng.random(len(matrix))
+
+    def fit():
+        return fit_model(matrix, np.clip(target, 0, 1), estimator="hgb", target_kind="map",
+                         features=features.text(), columns=features.names,
+                         weights=np.full(len(matrix), 1 / 2000))
+
+    tracemalloc.start()
+    benchmark.pedantic(fit, rounds=1, iterations=1)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    print(f"\nfit on {len(matrix)} rows x {matrix.shape[1]} columns: peak Python memory "
+          f"{peak / 2**20:.0f} MiB")
+
+
+def test_predict_against_scs(benchmark, tmp_path):
+    points = bumpy_sphere_cloud(20_000, seed=0)
+    features = parse_feature_set("invariant")
+    matrix = feature_matrix(ShapeGeometry(points), features)
+    target = np.clip(matrix[:, 0] / matrix[:, 0].max(), 0, 1)
+    path = write_model(fit_model(matrix, target, estimator="hgb", target_kind="map",
+                                 features=features.text(), columns=features.names),
+                       tmp_path / "m.npz")
+    learned = make_method("learned", model=str(path))
+    learned.compute(points)  # compile the kernels first
+    make_method("scs").compute(points)
+    import time
+
+    start = time.perf_counter()
+    make_method("scs").compute(points)
+    scs_seconds = time.perf_counter() - start
+    start = time.perf_counter()
+    feature_matrix(ShapeGeometry(points), features)
+    feature_seconds = time.perf_counter() - start
+    benchmark.pedantic(learned.compute, args=(points,), rounds=1, iterations=1)
+    print(f"\nscs {scs_seconds:.2f} s, features {feature_seconds:.2f} s, learned "
+          f"{benchmark.stats.stats.mean:.2f} s (budget: features + 2 x scs = "
+          f"{feature_seconds + 2 * scs_seconds:.2f} s)")
