@@ -116,7 +116,7 @@ def test_a_target_absent_from_the_dataset_is_a_clear_error():
     bare = Model(id="m", class_name="c", vertices=np.random.default_rng(0).normal(size=(50, 3)))
     with pytest.raises(ValueError, match="target map: model m of dataset 'd' has no ground"):
         point_targets(bare, "map", "d")
-    with pytest.raises(ValueError, match="target positives: model m .* has no positives"):
+    with pytest.raises(ValueError, match=r"target positives: model m .* has no positives"):
         point_targets(bare, "positives", "d")
 
 
