@@ -25,7 +25,9 @@ empirical (human) map (Q). Fixations are vertex indices (0-based).
 
 Not defined here, and why
 -------------------------
-Two of the 2-D benchmark's metrics need a frame shared by *all* stimuli:
+Two of the 2-D benchmark's baselines need a frame shared by *all* stimuli
+(the centre bias is defined, as a fitted model, where the dataset has one:
+``learned:features=pose``, :mod:`saliency.learned`; shuffled AUC is not):
 *shuffled AUC* takes its negatives from the fixations on other images at
 the same pixel positions, and the *centre-bias* baseline is the average of
 all images' fixation maps in pixel coordinates. Both rely on every image
