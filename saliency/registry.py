@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from saliency.base import SaliencyMethod
+from saliency.learned import LearnedSaliency
 from saliency.peers import (
     ClusterSaliency,
     CovarianceSaliency,
@@ -37,6 +38,7 @@ METHODS: dict[str, type[SaliencyMethod]] = {
         LiuSaliency,
         WuSaliency,
         LeifmanSaliency,
+        LearnedSaliency,
     )
 }
 

@@ -35,6 +35,7 @@ from tqdm.auto import tqdm
 import metrics
 from benchmarks.runs import requirements
 from benchmarks.runs.cache import MapCache, code_version
+from benchmarks.runs.cross_validation import FoldSpecs, check_not_trained_on
 from benchmarks.runs.evaluation import ModelOutcome, ModelTask, evaluate_model
 from benchmarks.runs.manifest import build_manifest, write_manifest
 from benchmarks.runs.run_folder import (
@@ -261,6 +262,7 @@ def check_arguments(
     metric_names: Sequence[str] | None,
     weighting: Weighting,
     protocol: str | Protocol = DEFAULT_PROTOCOL,
+    folds: FoldSpecs | None = None,
     jobs: int,
     backend: str,
     scheduler: str | None,
@@ -297,6 +299,7 @@ def check_arguments(
     if not dataset.has_ground_truth and human:
         raise ValueError(f"method {human[0]}: dataset {dataset.name!r} has no ground truth")
     _check_specs(dataset, specs, dataset.load(ids[0]), ids, protocol)
+    check_not_trained_on(dataset, ids, specs, folds)
     return RunArguments(model_ids=ids, metrics=chosen_metrics, weighting=weighting, jobs=jobs,
                         backend=backend, scheduler=scheduler, protocol=protocol)
 
@@ -345,6 +348,7 @@ def plan(
     dataset_spec: str,
     dataset_options: dict[str, Any],
     extra_manifest: dict[str, Any],
+    folds: FoldSpecs | None = None,
 ) -> RunPlan:
     """Write the reference histogram and the manifest; one task per model left to do."""
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -378,6 +382,7 @@ def plan(
         if not pending:
             done[model_id] = rows
             continue
+        pending = folds(model_id, pending) if folds is not None else pending  # per-fold fits
         tasks.append(ModelTask(dataset=dataset, model_id=model_id, specs=pending,
                                reference=reference, seed=seed, cache_root=str(cache.root),
                                cache_enabled=cache.enabled, metrics=arguments.metrics,
@@ -464,6 +469,7 @@ def run_benchmark(
     metric_names: Sequence[str] | None = None,
     weighting: Weighting = "area",
     protocol: str | Protocol = DEFAULT_PROTOCOL,
+    folds: FoldSpecs | None = None,
 ) -> RunSummary:
     """Score ``specs`` on ``dataset`` and write the run folder.
 
@@ -508,6 +514,12 @@ def run_benchmark(
     protocol : str or Protocol
         The scoring protocol (:mod:`metrics.protocols`; default ``mit``),
         recorded in the manifest's ``scoring`` when it is not the default.
+    folds : FoldSpecs, optional
+        The fits of the learned recipes among ``specs``
+        (:func:`benchmarks.runs.cross_validation.prepare_learned`): each model
+        is scored by its fold's; recorded in the manifest's ``cross_validation``.
+        A recipe without one, or a model file fitted on a scored shape, is
+        refused (:func:`~benchmarks.runs.cross_validation.check_not_trained_on`).
 
     Returns
     -------
@@ -522,12 +534,14 @@ def run_benchmark(
     run_dir = Path(run_dir)
     arguments = check_arguments(dataset, specs, run_dir, model_ids=model_ids,
                                 metric_names=metric_names, weighting=weighting,
-                                protocol=protocol, jobs=jobs, backend=backend,
+                                protocol=protocol, folds=folds, jobs=jobs, backend=backend,
                                 scheduler=scheduler)
     cache = cache if cache is not None else MapCache()
     state = resume(run_dir, dataset, arguments, seed)
     run_plan = plan(dataset, specs, run_dir, arguments, state=state, seed=seed, cache=cache,
                     dataset_spec=dataset_spec, dataset_options=dataset_options or {},
-                    extra_manifest=extra_manifest or {})
+                    extra_manifest={**(extra_manifest or {}), **(
+                        {"cross_validation": folds.manifest()} if folds is not None else {})},
+                    folds=folds)
     compute(run_plan, specs, run_dir, arguments, previous=state.previous, progress=progress)
     return collect(run_plan, specs, run_dir, arguments, state=state)
