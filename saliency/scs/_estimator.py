@@ -2,7 +2,7 @@
 
 Each point's neighbourhood descriptor is sparse-coded over the descriptors of
 its surrounding neighbourhoods; the neighbourhood is salient when that code
-is long (many atoms, ``S_M``) and poor (large L1 residual, ``S_l``). The two
+is long (many atoms, ``S_M``) and poor (large residual, ``S_l``). The two
 codelengths are min–max normalised, fused, and accumulated onto the points.
 
 Everything is vectorised over neighbourhoods (numba kernels over CSR lists);
@@ -43,7 +43,7 @@ from saliency.geometry import (
 from saliency.params import Interval, Options, ParameterConstraints
 from saliency.scs._adaptive_radius import adaptive_radii
 from saliency.scs._features import FEATURE_SCALINGS, global_rarity, scale_channels
-from saliency.scs._sparse_coding import SOLVERS, codelengths, sparse_codes
+from saliency.scs._sparse_coding import RESIDUALS, SOLVERS, codelengths, sparse_codes
 from saliency.scs._surrounding import (
     nearest_value_first,
     ray_count,
@@ -58,7 +58,8 @@ RADIUS_RULES = ("knn_floor", "adaptive")
 ATOM_NORMS = ("none", "l2")
 # parameters that only change the codes or what is done with them: a sweep over
 # them reuses features, descriptors and dictionaries
-CODE_PARAMS = frozenset({"lam", "solver", "fusion", "accumulate", "code_tolerance"})
+CODE_PARAMS = frozenset({"lam", "solver", "fusion", "accumulate", "code_tolerance",
+                         "residual"})
 # neighbours per point in the normal-orientation graph (the k_min floor may give fewer)
 ORIENTATION_NEIGHBOURS = 10
 
@@ -395,6 +396,7 @@ class SparseCodingSaliency(SaliencyMethod):
         "atom_norm": [Options(ATOM_NORMS)],
         "atom_tolerance": [Interval(Real, 0, 1, closed="left")],
         "code_tolerance": [Interval(Real, 0, 1, closed="left")],
+        "residual": [Options(RESIDUALS)],
         "solver": [Options(SOLVERS)],
         "chunk_size": [Interval(Integral, 1, None, closed="left")],
     }
@@ -412,10 +414,11 @@ class SparseCodingSaliency(SaliencyMethod):
         lam: float = 0.9,
         fusion: str = "product",
         accumulate: str = "sum",
-        feature_scaling: str = "minmax",
+        feature_scaling: str = "minmax_joint",
         atom_norm: str = "l2",
         atom_tolerance: float = 1e-6,
         code_tolerance: float = 1e-6,
+        residual: str = "l2",
         solver: str = "batched",
         chunk_size: int = 200_000,
     ):
@@ -434,6 +437,7 @@ class SparseCodingSaliency(SaliencyMethod):
         self.atom_norm = atom_norm
         self.atom_tolerance = atom_tolerance
         self.code_tolerance = code_tolerance
+        self.residual = residual
         self.solver = solver
         self.chunk_size = chunk_size
 
@@ -500,7 +504,9 @@ class SparseCodingSaliency(SaliencyMethod):
         normals = orient_normals(local, normals, neighbours=nearest)
 
         scaling = params["feature_scaling"]
-        first_four = scale_channels(np.column_stack([normals, gaussian]), scaling)
+        # the normal's three components share one map under the "_joint" scalings
+        first_four = scale_channels(np.column_stack([normals, gaussian]), scaling,
+                                    vector_columns=3)
         local_means = np.empty((n, 4))
         for start, stop, chunk in hoods:
             local_means[start:stop] = chunk.mean(first_four)
@@ -521,7 +527,8 @@ class SparseCodingSaliency(SaliencyMethod):
 
     @staticmethod
     def _codes(
-        stage: _Dictionaries, lam: float, solver: str, code_tolerance: float, chunk_size: int
+        stage: _Dictionaries, lam: float, solver: str, code_tolerance: float, residual: str,
+        chunk_size: int,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Steps 4–5: codes, ``S_M`` and ``S_l`` of every neighbourhood (cell order)."""
         n = len(stage.descriptors)
@@ -536,20 +543,22 @@ class SparseCodingSaliency(SaliencyMethod):
                 signals, dictionaries, lam, stage.n_atoms[start:stop], solver
             )
             model[start:stop], data[start:stop] = codelengths(
-                signals, dictionaries, codes[start:stop], code_tolerance
+                signals, dictionaries, codes[start:stop], code_tolerance, residual
             )
         return codes, model, data
 
     def _maps(self, points: np.ndarray, settings: list[dict[str, Any]], keep: bool) -> list:
         """Maps for settings that share every parameter outside :data:`CODE_PARAMS`."""
         stage = self._dictionaries(points, settings[0])
-        kept_key = (float(self.lam), self.solver, float(self.code_tolerance))
-        # per (λ, solver, tolerance): codes (only those of this instance's own
+        kept_key = (float(self.lam), self.solver, float(self.code_tolerance), self.residual)
+        # per (λ, solver, tolerance, residual): codes (only those of this instance's own
         # setting are kept, for the attributes), S_M and S_l
-        codes_cache: dict[tuple[float, str, float], tuple[Any, np.ndarray, np.ndarray]] = {}
+        codes_cache: dict[tuple[float, str, float, str],
+                          tuple[Any, np.ndarray, np.ndarray]] = {}
         neighbourhood_maps = []
         for params in settings:
-            key = (float(params["lam"]), params["solver"], float(params["code_tolerance"]))
+            key = (float(params["lam"]), params["solver"], float(params["code_tolerance"]),
+                   params["residual"])
             if key not in codes_cache:
                 codes, model, data = self._codes(stage, *key, int(params["chunk_size"]))
                 codes_cache[key] = (codes if keep and key == kept_key else None, model, data)

@@ -13,10 +13,11 @@ import numpy as np
 
 from saliency.base import minmax
 
-FEATURE_SCALINGS = ("raw", "minmax", "rank", "standard")
+FEATURE_SCALINGS = ("raw", "minmax", "rank", "standard", "minmax_joint", "standard_joint")
+JOINT_SUFFIX = "_joint"
 
 
-def scale_channels(values: np.ndarray, mode: str) -> np.ndarray:
+def scale_channels(values: np.ndarray, mode: str, vector_columns: int = 0) -> np.ndarray:
     """Scale every column of ``values`` the same way.
 
     The paper does not say how (or whether) it scales its features, and the
@@ -25,39 +26,94 @@ def scale_channels(values: np.ndarray, mode: str) -> np.ndarray:
     Parameters
     ----------
     values : (N,) or (N, C) float array
-    mode : {"raw", "minmax", "rank", "standard"}
+    mode : {"raw", "minmax", "rank", "standard", "minmax_joint", "standard_joint"}
         ``"raw"``: unchanged (docs/PROTOCOL.md §1). ``"minmax"``: each column
         to [0, 1] (a constant column becomes 0). ``"rank"``: each column
         replaced by its (tie-averaged) rank, divided by ``N - 1`` (to [0, 1]).
         ``"standard"``: each column z-scored, ``(v - mean) / std`` with the
         population std (a constant column becomes 0); the usual
         preprocessing before a lasso (scikit-learn's ``StandardScaler``).
+        ``"<mode>_joint"``: the first ``vector_columns`` columns are the
+        components of one vector and share one map (:func:`scale_vectors`),
+        the others are scaled by ``<mode>``, column by column.
+    vector_columns : int
+        How many leading columns form the vector of the ``"_joint"`` modes
+        (ignored by the others).
 
     Returns
     -------
     float64 array of the shape of ``values``.
     """
     values = np.asarray(values, dtype=np.float64)
+    if mode not in FEATURE_SCALINGS:
+        raise ValueError(
+            f"feature_scaling: unknown mode {mode!r}; expected one of {', '.join(FEATURE_SCALINGS)}"
+        )
     if mode == "raw":
         return values.copy()
     columns = values.reshape(len(values), -1)
-    if mode == "minmax":
+    base = mode.removesuffix(JOINT_SUFFIX)
+    if base == "minmax":
         scaled = np.column_stack([minmax(column) for column in columns.T])
-    elif mode == "rank":
+    elif base == "rank":
         from scipy.stats import rankdata  # scipy.stats costs a second to import: only here
 
         scaled = (rankdata(columns, axis=0) - 1.0) / max(len(values) - 1, 1)
-    elif mode == "standard":
+    else:
         centred = columns - columns.mean(axis=0)
         spread = centred.std(axis=0)
         # a column constant up to round-off has no spread to divide by
         varies = spread > 1e-12 * np.abs(columns).max(axis=0, initial=0.0)
         scaled = np.divide(centred, spread, out=np.zeros_like(centred), where=varies)
-    else:
-        raise ValueError(
-            f"feature_scaling: unknown mode {mode!r}; expected one of {', '.join(FEATURE_SCALINGS)}"
-        )
+    if mode.endswith(JOINT_SUFFIX) and vector_columns:
+        scaled[:, :vector_columns] = scale_vectors(columns[:, :vector_columns], base)
     return scaled.reshape(values.shape)
+
+
+def scale_vectors(vectors: np.ndarray, mode: str) -> np.ndarray:
+    """Scale vector-valued rows by one map shared by their components.
+
+    **[choice]** The paper calls its features rotation invariant; the
+    per-axis scalings of :func:`scale_channels` are not (a rotation mixes
+    the normal's components, whose per-axis ranges and spreads then
+    change). Here the vectors are centred on their mean (which turns with
+    them) and divided by one rotation-invariant spread, so that a rotation
+    ``Q`` of the input gives ``Q`` times the scaled vectors.
+
+    Parameters
+    ----------
+    vectors : (N, C) float array
+    mode : {"minmax", "standard"}
+        ``"minmax"``: divided by twice the largest distance to the mean,
+        so that every component lies in [-1/2, 1/2] and spans at most 1,
+        the range of a min–max channel. ``"standard"``: divided by the
+        root-mean-square spread of one component,
+        ``sqrt(mean |v - mean|² / C)``, the rotation-invariant counterpart of
+        the per-channel z-score. Vectors that do not vary (up to round-off)
+        become 0.
+
+    Returns
+    -------
+    (N, C) float64 array
+
+    Raises
+    ------
+    ValueError
+        ``mode`` has no rotation-invariant joint form (e.g. ``"rank"``).
+    """
+    vectors = np.asarray(vectors, dtype=np.float64)
+    centred = vectors - vectors.mean(axis=0)
+    squared = np.einsum("ij,ij->i", centred, centred)
+    if mode == "minmax":
+        spread = 2.0 * np.sqrt(squared.max(initial=0.0))
+    elif mode == "standard":
+        spread = np.sqrt(squared.mean() / vectors.shape[1]) if len(vectors) else 0.0
+    else:
+        raise ValueError(f"feature_scaling: {mode!r} has no joint (rotation-invariant) form; "
+                         "expected minmax or standard")
+    if not spread > 1e-12 * np.abs(vectors).max(initial=0.0):
+        return np.zeros_like(centred)
+    return centred / spread
 
 
 def global_rarity(local_means: np.ndarray, global_mean: np.ndarray) -> np.ndarray:

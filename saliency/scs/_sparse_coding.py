@@ -43,6 +43,8 @@ SOLVERS = ("batched", "lars", "spams")
 
 # |α_k| above this times max_j |α_j| counts as a non-zero (S_M = |α|₀), docs/PROTOCOL.md §1 step 5
 NONZERO_TOLERANCE = 1e-6
+# norms of the residual S_l (eq. 10): the paper's L1, or L2 (rotation invariant)
+RESIDUALS = ("l1", "l2")
 
 
 def spams_lambda1(lam: float) -> float:
@@ -283,7 +285,7 @@ def _homotopy_lasso(signals, dictionaries, n_atoms, mu, codes):  # pragma: no co
 
 def codelengths(
     signals: np.ndarray, dictionaries: np.ndarray, codes: np.ndarray,
-    tolerance: float = NONZERO_TOLERANCE,
+    tolerance: float = NONZERO_TOLERANCE, residual: str = "l1",
 ) -> tuple[np.ndarray, np.ndarray]:
     """The two codelengths of eq. 10.
 
@@ -294,6 +296,8 @@ def codelengths(
     codes : (P, K) float array
     tolerance : float
         Relative threshold of a non-zero (see ``model``).
+    residual : {"l1", "l2"}
+        Norm of the residual in ``data``.
 
     Returns
     -------
@@ -303,15 +307,28 @@ def codelengths(
         scale, so that round-off-sized coefficients do not count; a zero
         code has ``S_M = 0``).
     data : (P,) float64 array
-        ``S_l = |x - Dα|₁``, the L1 norm of the residual (units of the features).
+        ``S_l = |x - Dα|₁`` (``residual="l1"``) or ``|x - Dα|₂`` (``"l2"``),
+        units of the features.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``residual``.
     """
+    if residual not in RESIDUALS:
+        raise ValueError(f"residual: unknown norm {residual!r}; expected one of "
+                         f"{', '.join(RESIDUALS)}")
+    squared = residual == "l2"
+
     def rows(start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
         magnitude = np.abs(codes[start:stop])
         largest = magnitude.max(axis=1, initial=0.0, keepdims=True)
         model = ((magnitude > tolerance * largest) & (magnitude > 0)).sum(axis=1)
-        residual = signals[start:stop] - np.einsum(
+        misfit = signals[start:stop] - np.einsum(
             "pkm,pk->pm", dictionaries[start:stop], codes[start:stop])
-        return model, np.abs(residual).sum(axis=1)
+        if squared:
+            return model, np.sqrt(np.einsum("pm,pm->p", misfit, misfit))
+        return model, np.abs(misfit).sum(axis=1)
 
     # numpy releases the GIL in these loops
     return stacked_over_row_blocks(len(codes), rows)
