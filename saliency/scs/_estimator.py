@@ -275,11 +275,13 @@ class SparseCodingSaliency(SaliencyMethod):
     The defaults of the paper's open readings (``radius_rule``, ``radius``,
     ``k_min``, ``feature_scaling``, ``atom_norm``) are set by the study in
     ``reports/scs_readings/`` (``python -m benchmarks.studies.scs_readings``): unit-L2
-    coding of min–max scaled features over neighbourhoods of at least 30
-    points, the most stable reading under the paper's Fig. 9 noise within
-    1.5x the first build's cost. The first build, docs/PROTOCOL.md §1 read literally,
-    is ``radius_rule="knn_floor", radius=0.02, k_min=8,
-    feature_scaling="raw", atom_norm="none"``
+    coding of min–max scaled features (the normal's components scaled
+    jointly) with the L2 residual, over neighbourhoods of at least 30 points;
+    of the readings within 1.5x the first build's cost, stable under the
+    paper's Fig. 9 noise and rotation invariant, the best in AUC. The first
+    build, docs/PROTOCOL.md §1 read literally, is ``radius_rule="knn_floor",
+    radius=0.02, k_min=8, feature_scaling="raw", atom_norm="none",
+    residual="l1"``
     (:data:`benchmarks.studies.scs_readings.FIRST_BUILD`). ``lam`` and ``fusion``
     are the paper's.
 
@@ -318,10 +320,16 @@ class SparseCodingSaliency(SaliencyMethod):
     accumulate : {"sum", "mean"}
         **[choice]** Point saliency = sum (default) or mean of ``S_T`` over
         the neighbourhoods that contain the point.
-    feature_scaling : {"raw", "minmax", "rank", "standard"}
+    feature_scaling : {"raw", "minmax", "rank", "standard", "minmax_joint", "standard_joint"}
         **[choice]** Per-channel scaling of the point features (see
         :func:`saliency.scs._features.scale_channels`); ``d`` is computed from the
-        scaled first four channels and then scaled the same way.
+        scaled first four channels and then scaled the same way. The
+        ``"_joint"`` modes (default ``"minmax_joint"``) scale the normal's
+        three components by one map that turns with them
+        (:func:`saliency.scs._features.scale_vectors`): the per-axis modes
+        scale each component by its own range or spread, which a rotation
+        changes, so that the codes and the map depend on the pose (the
+        paper calls its features rotation invariant).
     atom_norm : {"none", "l2"}
         **[choice]** ``"none"`` codes the descriptors as they are (the first
         build). ``"l2"`` scales the signal and every atom to unit L2 norm
@@ -336,6 +344,13 @@ class SparseCodingSaliency(SaliencyMethod):
         two equal atoms it uses, and whether it uses both, is decided by
         round-off. 1e-6 merges what round-off separates (1e-12 relative)
         and nothing a real feature does.
+    residual : {"l2", "l1"}
+        **[choice]** Norm of the data codelength ``S_l = |F̄_i - Dα̂|``. The
+        paper writes L1 ("more robust") and calls its method rotation
+        invariant; the two cannot both hold, since a rotation of the normal
+        channels changes an L1 norm. ``"l2"`` (default) keeps the
+        invariance the paper claims and is the norm of the lasso's own
+        data term (eq. 9); ``"l1"`` is the paper's text (the first build).
     code_tolerance : float
         ``S_M = |α|₀`` counts the coefficients with ``|α_k| > code_tolerance
         · max_j |α_j|``: a threshold relative to the code's own scale, so
@@ -360,22 +375,27 @@ class SparseCodingSaliency(SaliencyMethod):
         then -1 padding); ``n_atoms_`` (N,) how many.
     codes_ : (N, R) sparse codes ``α̂`` (eq. 9), aligned with ``atoms_``.
     model_codelength_ : (N,) ``S_M = |α̂|₀``.
-    data_codelength_ : (N,) ``S_l = |F̄_i - Dα̂|₁``.
+    data_codelength_ : (N,) ``S_l = |F̄_i - Dα̂|`` (norm: ``residual``).
     neighbourhood_saliency_ : (N,) ``S_T`` (eq. 10).
 
     Notes
     -----
-    Rotation: the paper calls its features rotation invariant. What holds
-    exactly is weaker. Rotating the cloud rotates the normals with it, so the
-    descriptors and atoms are transformed by the same orthogonal map
-    ``Q = diag(rotation, 1, 1)``; the L2 objective of eq. 9 is invariant, so
-    the codes ``α̂`` and ``S_M`` are unchanged. The L1 residual ``S_l`` of
-    eq. 10 is not (``|Q r|₁ != |r|₁``), so the saliency map changes a little
-    (it stays highly correlated). ``feature_scaling="minmax"``/``"rank"``
-    rescale the normal channels per axis and break even the code invariance.
-    The map is invariant to translation, to uniform scaling (with
-    ``scale="bounding_radius"``) and to permutations of the input (it
-    permutes with the points).
+    Rotation: the paper calls its features rotation invariant. With the
+    defaults the map is, up to round-off. Rotating the cloud rotates the
+    normals with it and the joint scaling keeps that, so the descriptors and
+    atoms are transformed by one orthogonal map ``Q = diag(rotation, 1,
+    1)`` (unit-L2 coding commutes with it); the L2 objective of eq. 9 is
+    invariant, so the codes ``α̂`` and ``S_M`` are unchanged, and so is the
+    L2 residual. Measured over 20 landmark dev meshes x 5 seeded random
+    rotations: least Pearson r to the map of the unturned mesh 1 - 3e-7
+    (``reports/scs_readings/``). The L1 residual is not invariant (``|Q r|₁
+    != |r|₁``), and the per-axis scalings (``"minmax"``, ``"rank"``,
+    ``"standard"``) break even the code invariance: the previous default
+    (``"minmax"``, ``"l1"``) gave r down to -0.61. The map is invariant to
+    translation, to uniform scaling (with ``scale="bounding_radius"``) and
+    to permutations of the input (it permutes with the points). It is not
+    invariant to the sampling density: neighbourhoods of ``k_min`` points
+    grow as the points thin out (see ``reports/scs_readings/``).
     """
 
     name = "scs"

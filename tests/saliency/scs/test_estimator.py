@@ -6,10 +6,11 @@ import itertools
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from saliency.geometry import pca_frames, radius_neighbourhoods
-from saliency.scs._estimator import SparseCodingSaliency, fuse_codelengths
-from saliency.scs._features import global_rarity, scale_channels
+from saliency.scs._estimator import SparseCodingSaliency, fuse_codelengths, unit_rows
+from saliency.scs._features import global_rarity, scale_channels, scale_vectors
 from saliency.scs._surrounding import ray_count, surrounding_centres, unique_atoms
 from tests.support.shapes import bumpy_sphere
 
@@ -55,6 +56,39 @@ def test_feature_scaling_modes():
     assert np.allclose(scale_channels(values, "rank")[:, 0], [1.0, 0.0, 0.5, 0.5])
     with pytest.raises(ValueError, match="feature_scaling"):
         scale_channels(values, "zscore")
+
+
+@pytest.mark.parametrize("mode", ["minmax", "standard"])
+def test_joint_scaling_turns_with_the_normals(mode):
+    rng = np.random.default_rng(4)
+    normals = unit_rows(rng.normal(size=(500, 3)) + np.array([0.3, 0.0, 0.0]))
+    features = np.column_stack([normals, rng.normal(size=500)])
+    rotation = Rotation.random(random_state=5).as_matrix()
+    scaled = scale_channels(features, f"{mode}_joint", vector_columns=3)
+    turned = scale_channels(np.column_stack([normals @ rotation.T, features[:, 3]]),
+                            f"{mode}_joint", vector_columns=3)
+    # the scaled normals turn with the input; the other channel is scaled alone
+    assert np.allclose(turned[:, :3], scaled[:, :3] @ rotation.T, atol=1e-12)
+    assert np.allclose(scaled[:, 3], scale_channels(features[:, 3], mode))
+    centred = normals - normals.mean(axis=0)
+    if mode == "minmax":  # in a ball of diameter 1 about 0
+        assert np.linalg.norm(scaled[:, :3], axis=1).max() == pytest.approx(0.5)
+        spread = 2 * np.linalg.norm(centred, axis=1).max()
+    else:  # unit mean variance per component
+        assert (scaled[:, :3] ** 2).sum(axis=1).mean() == pytest.approx(3.0)
+        spread = np.sqrt((centred**2).sum(axis=1).mean() / 3)
+    assert np.allclose(scaled[:, :3], centred / spread)
+    # per-axis scaling does not turn with them
+    per_axis = scale_channels(normals, mode)
+    assert not np.allclose(scale_channels(normals @ rotation.T, mode), per_axis @ rotation.T,
+                           atol=1e-3)
+    # a constant vector has no spread: 0
+    assert not scale_channels(np.ones((4, 3)), f"{mode}_joint", vector_columns=3).any()
+
+
+def test_rank_has_no_joint_form():
+    with pytest.raises(ValueError, match="'rank' has no joint"):
+        scale_vectors(np.eye(3), "rank")
 
 
 def test_global_rarity_is_the_distance_to_the_global_mean():
@@ -119,23 +153,43 @@ def test_descriptors_are_neighbourhood_means(shape, fitted):
     assert np.allclose(method.features_[:, 4], scale_channels(rarity, method.feature_scaling))
 
 
+def _turned(points: np.ndarray, seed: int) -> np.ndarray:
+    """``points`` turned about their centroid by a seeded random rotation."""
+    rotation = Rotation.random(random_state=seed).as_matrix()
+    centre = points.mean(axis=0)
+    return (points - centre) @ rotation.T + centre, rotation
+
+
 @pytest.mark.parametrize("atom_norm", ["none", "l2"])
 def test_rotation_keeps_codes_but_not_the_l1_residual(shape, atom_norm):
-    # per-axis scalings (minmax, rank) rescale the normal channels: only raw and standard
-    # scaling of the features keep the codes
-    reference = SparseCodingSaliency(radius=0.08, feature_scaling="raw", atom_norm=atom_norm)
+    # per-axis scalings (minmax, rank) rescale the normal channels: raw and the joint
+    # scalings keep the codes
+    params = dict(radius=0.08, feature_scaling="raw", atom_norm=atom_norm, residual="l1")
+    reference = SparseCodingSaliency(**params)
     saliency = reference.compute(shape)
-    rotation, _ = np.linalg.qr(np.random.default_rng(2).normal(size=(3, 3)))
-    method = SparseCodingSaliency(radius=0.08, feature_scaling="raw", atom_norm=atom_norm)
-    rotated = method.compute(shape @ rotation.T)
+    turned, rotation = _turned(shape, 2)
+    method = SparseCodingSaliency(**params)
+    rotated = method.compute(turned)
     assert np.allclose(method.normals_, reference.normals_ @ rotation.T, atol=1e-8)
     assert np.array_equal(method.model_codelength_, reference.model_codelength_)
     # the same codes; their order follows the rays, which start on a sign-ambiguous axis
     assert np.allclose(np.sort(method.codes_, axis=1), np.sort(reference.codes_, axis=1),
                        atol=1e-8)
-    # the L1 residual is not rotation invariant: the map changes (r 0.88-0.93 here)
+    # the L1 residual is not rotation invariant: the map changes
     assert not np.allclose(method.data_codelength_, reference.data_codelength_, rtol=1e-6)
     assert np.corrcoef(rotated, saliency)[0, 1] > 0.85
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_default_map_is_rotation_invariant_and_per_axis_scaling_is_not(shape, seed):
+    turned, _ = _turned(shape, seed)
+    default = scs_map(shape, radius=0.08)
+    # the joint normal scaling and the L2 residual: the same map up to round-off
+    # (measured 1 - r < 1e-12 here)
+    assert np.allclose(scs_map(turned, radius=0.08), default, atol=1e-8)
+    # per-axis min-max scaling of the normal channels moves the map (r 0.5-0.9 here)
+    per_axis = dict(radius=0.08, feature_scaling="minmax")
+    assert not np.allclose(scs_map(turned, **per_axis), scs_map(shape, **per_axis), atol=1e-3)
 
 
 @pytest.mark.parametrize("feature_scaling", ["raw", "minmax"])

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from datasets.io import read_points
+from datasets.rotations import random_rotations
 from saliency.geometry import bounding_radius
 from saliency.scs import SparseCodingSaliency
 
@@ -25,6 +26,28 @@ def test_permuting_a_real_mesh_permutes_the_map_exactly(meshes):
     permutation = np.random.default_rng(0).permutation(len(points))
     assert np.array_equal(SparseCodingSaliency().compute(points[permutation]),
                           saliency[permutation])
+
+
+@pytest.mark.realdata
+def test_turning_a_real_mesh_leaves_the_default_map(shared_data):
+    """The default map of a turned mesh is the map of the mesh, up to round-off.
+
+    Measured over 20 landmark dev meshes (one per class) x 5 seeded rotations, the
+    study's rotation gate (``reports/scs_readings/``): least r 1 - 3e-7 (before the
+    joint normal scaling and the L2 residual: min r -0.61 on six meshes x 3 rotations).
+    0.99 leaves room for round-off on meshes not measured, and is far above what
+    per-axis scaling gives (a per-axis reading on these three meshes: r down to 0.03).
+    """
+    correlations = {}
+    for model_id in (42, 102, 262):  # 4,164, 15,724 and 771 vertices
+        points, _ = read_points(shared_data / "shrec07-landmarks-dev" / "Meshes"
+                                / f"{model_id}.off")
+        saliency = SparseCodingSaliency().compute(points)
+        centre = points.mean(axis=0)
+        for index, rotation in enumerate(random_rotations(3, seed=model_id)):
+            turned = SparseCodingSaliency().compute((points - centre) @ rotation.T + centre)
+            correlations[(model_id, index)] = float(np.corrcoef(saliency, turned)[0, 1])
+    assert min(correlations.values()) >= 0.99, correlations
 
 
 @pytest.mark.realdata

@@ -127,6 +127,12 @@ def test_codelengths_by_hand():
     model, data = codelengths(signals, dictionaries, codes)
     assert model.tolist() == [1]
     assert data[0] == pytest.approx(0.5 + (2.0 - 1e-12))
+    # the L2 residual of the same code: the Euclidean norm of (0.5, 2 - 1e-12, 0, 0, 0)
+    model, data = codelengths(signals, dictionaries, codes, residual="l2")
+    assert model.tolist() == [1]
+    assert data[0] == pytest.approx(np.hypot(0.5, 2.0 - 1e-12))
+    with pytest.raises(ValueError, match="residual: unknown norm 'l3'"):
+        codelengths(signals, dictionaries, codes, residual="l3")
 
 
 def test_bad_arguments():
