@@ -25,6 +25,7 @@ from saliency.scs import (
     FEATURE_SCALINGS,
     FUSIONS,
     RADIUS_RULES,
+    RESIDUALS,
     SCALES,
     SOLVERS,
     SparseCodingSaliency,
@@ -47,10 +48,13 @@ SCS_FLAGS: dict[str, tuple[tuple[str, ...] | None, str]] = {
     "fusion": (FUSIONS, "operator fusing the normalised model and data codelengths"),
     "accumulate": (ACCUMULATIONS,
                    "point saliency = sum or mean over the neighbourhoods containing it"),
-    "feature_scaling": (FEATURE_SCALINGS, "per-channel scaling of the features"),
+    "feature_scaling": (FEATURE_SCALINGS, "per-channel scaling of the features (_joint: the "
+                                          "normal's components share one, rotation invariant)"),
     "atom_norm": (ATOM_NORMS, "unit-L2 signal and atoms before coding, or as they are"),
     "atom_tolerance": (None, "atoms equal within this x each channel's range are one"),
     "code_tolerance": (None, "|a_k| counts in S_M above this x max |a|"),
+    "residual": (RESIDUALS, "norm of the data codelength S_l (l2: rotation invariant; l1: the "
+                            "paper's text)"),
     "solver": (SOLVERS, "lasso backend (all give the same codes)"),
     "chunk_size": (None, "neighbourhoods processed together (bounds the memory)"),
 }

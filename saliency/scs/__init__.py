@@ -17,7 +17,7 @@ from saliency.scs._estimator import (
     fuse_codelengths,
 )
 from saliency.scs._features import FEATURE_SCALINGS
-from saliency.scs._sparse_coding import SOLVERS
+from saliency.scs._sparse_coding import RESIDUALS, SOLVERS
 
 __all__ = [
     "ACCUMULATIONS",
@@ -25,6 +25,7 @@ __all__ = [
     "FEATURE_SCALINGS",
     "FUSIONS",
     "RADIUS_RULES",
+    "RESIDUALS",
     "SCALES",
     "SOLVERS",
     "SparseCodingSaliency",
