@@ -387,8 +387,8 @@ class SparseCodingSaliency(SaliencyMethod):
     1)`` (unit-L2 coding commutes with it); the L2 objective of eq. 9 is
     invariant, so the codes ``α̂`` and ``S_M`` are unchanged, and so is the
     L2 residual. Measured over 20 landmark dev meshes x 5 seeded random
-    rotations: least Pearson r to the map of the unturned mesh 1 - 3e-7
-    (``reports/scs_readings/``). The L1 residual is not invariant (``|Q r|₁
+    rotations (the rotation gate of ``reports/scs_readings/``, whose summary
+    gives the least Pearson r to the map of the unturned mesh). The L1 residual is not invariant (``|Q r|₁
     != |r|₁``), and the per-axis scalings (``"minmax"``, ``"rank"``,
     ``"standard"``) break even the code invariance: the previous default
     (``"minmax"``, ``"l1"``) gave r down to -0.61. The map is invariant to
