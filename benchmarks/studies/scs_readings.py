@@ -480,6 +480,27 @@ def lambda_table(dataset_specs: dict[str, str], params: dict[str, Any], runs_dir
     return frame
 
 
+SCORE_COLUMNS = tuple(f"{dataset}_{metric}" for dataset in ("synthetic", "landmarks")
+                      for metric in ("auc", "nss", "lcc"))
+
+
+def carry_scores(summary: pd.DataFrame, previous: pd.DataFrame) -> pd.DataFrame:
+    """``summary`` with the mean scores of the configurations of ``previous`` (a
+    ``summary.csv`` of an earlier run, indexed by config) taken from it.
+
+    Only for configurations whose maps have not changed since ``previous``
+    was written (the caller checks); ``scores_from`` says which rows are
+    carried.
+    """
+    summary = summary.copy()
+    carried = [c for c in summary.index if c in previous.index]
+    for column in SCORE_COLUMNS:
+        summary.loc[carried, column] = previous.loc[carried, column]
+    summary["scores_from"] = ["previous run" if c in carried else "this run"
+                              for c in summary.index]
+    return summary
+
+
 def per_class_means(results: pd.DataFrame, configs: list[str]) -> dict[str, pd.DataFrame]:
     """Per metric (AUC, NSS, LCC), the mean per class (rows) and config (columns)."""
     tables = {}
@@ -513,7 +534,7 @@ def write_outputs(out: Path, summary: pd.DataFrame, choice: str | None,
                                  "rotation_min", "subsample_median",
                                  "seconds_mesh_336",
                                  "cost_vs_first_build", "cost_vs_first_build_1e6",
-                                 "gates_missed")
+                                 "gates_missed", "scores_from")
                   if c in summary]].copy()
     brief.index = [f"**{c}**" if c == choice else c for c in brief.index]
     brief.index.name = "config"
@@ -542,9 +563,19 @@ def main(argv: list[str] | None = None) -> int:
                         help="landmark dev data (Corrs/, Meshes/)")
     parser.add_argument("--stability-ids", default="1..400",
                         help="meshes for the stability measure (ids; missing files skipped)")
+    parser.add_argument("--lambda", dest="lambdas", action=argparse.BooleanOptionalAction,
+                        default=True,
+                        help="write the λ table under the chosen reading (--no-lambda: keep "
+                             "lambda.csv/.md as they are)")
+    parser.add_argument("--lambda-ids", default=None,
+                        help="meshes of the λ table's stability (ids; default: --stability-ids)")
     parser.add_argument("--gate-ids", default=None,
                         help="landmark dev meshes of the rotation and subsample gates (ids; "
                              "default: the first of each class)")
+    parser.add_argument("--carry-scores", type=Path, default=None,
+                        help="summary.csv of an earlier run: its configurations are not "
+                             "scored again, their mean scores are read from it (only for "
+                             "configurations whose maps have not changed since)")
     parser.add_argument("--runs-dir", type=Path, default=Path("reports/runs"))
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--part", choices=("all", "scores", "stability", "report"),
@@ -557,8 +588,11 @@ def main(argv: list[str] | None = None) -> int:
     configs = configurations()
 
     datasets = {"synthetic": "synthetic", "landmarks": f"landmarks:{args.landmarks}"}
+    previous = (pd.read_csv(args.carry_scores, index_col="config")
+                if args.carry_scores is not None else pd.DataFrame())
+    scored = {name: c for name, c in configs.items() if name not in previous.index}
     if args.part != "stability":
-        scores = {name: measure_scores(spec, configs, args.runs_dir, args.jobs,
+        scores = {name: measure_scores(spec, scored, args.runs_dir, args.jobs,
                                        reuse=args.part == "report")
                   for name, spec in datasets.items()}
     ids = [i for i in parse_ids(args.stability_ids) if (args.meshes / f"{i}.off").exists()]
@@ -576,7 +610,7 @@ def main(argv: list[str] | None = None) -> int:
     speed = measure_speed(args.meshes / f"{SPEED_MESH}.off", configs)
     with atomic_write(args.out / "speed.csv") as handle:
         speed.to_csv(handle, index=False)
-    summary = summarise(scores, stability, speed, gates)
+    summary = carry_scores(summarise(scores, stability, speed, gates), previous)
     try:
         choice, dense = select_default(summary)
     except ValueError as exc:
@@ -585,10 +619,12 @@ def main(argv: list[str] | None = None) -> int:
     summary["cost_vs_first_build_1e6"] = pd.Series(dense)
     summary["gates_missed"] = missed_gates(gate_table(summary, dense))
     per_class = per_class_means(scores["landmarks"], list(configs))
+    lambda_ids = (ids if args.lambda_ids is None else
+                  [i for i in parse_ids(args.lambda_ids) if (args.meshes / f"{i}.off").exists()])
     lambdas = (lambda_table(datasets, READINGS[choice], args.runs_dir, args.jobs, args.meshes,
-                            ids, args.out / "lambda_stability_per_model.csv",
+                            lambda_ids, args.out / "lambda_stability_per_model.csv",
                             reuse=args.part == "report")
-               if choice else None)
+               if choice and args.lambdas else None)
     write_outputs(args.out, summary, choice, per_class, lambdas)
     print(markdown_table(summary))
     if choice is not None:

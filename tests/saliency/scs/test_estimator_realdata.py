@@ -32,11 +32,11 @@ def test_permuting_a_real_mesh_permutes_the_map_exactly(meshes):
 def test_turning_a_real_mesh_leaves_the_default_map(shared_data):
     """The default map of a turned mesh is the map of the mesh, up to round-off.
 
-    Measured over 20 landmark dev meshes (one per class) x 5 seeded rotations, the
-    study's rotation gate (``reports/scs_readings/``): least r 1 - 3e-7 (before the
-    joint normal scaling and the L2 residual: min r -0.61 on six meshes x 3 rotations).
-    0.99 leaves room for round-off on meshes not measured, and is far above what
-    per-axis scaling gives (a per-axis reading on these three meshes: r down to 0.03).
+    Measured over 20 landmark dev meshes x 5 seeded rotations (the study's gate rows,
+    ``benchmarks.studies.scs_readings.gate_rows``): least r 1 - 4e-12. The previous
+    default (per-axis min-max scaling, L1 residual) gave min r -0.56, median 0.74 on the
+    same 100 pairs. 0.99 is the issue's bound; it leaves room for round-off on meshes
+    not measured and is far above what a pose-dependent reading gives.
     """
     correlations = {}
     for model_id in (42, 102, 262):  # 4,164, 15,724 and 771 vertices
