@@ -41,7 +41,8 @@ the choice marked) and ``lambda.csv`` / ``lambda.md`` (λ under the chosen
 reading).
 
 Run: ``python -m benchmarks.studies.scs_readings [--out reports/scs_readings]
-[--meshes FOLDER] [--landmarks FOLDER] [--stability-ids 1..400] [--jobs 1]``.
+[--meshes FOLDER] [--landmarks FOLDER] [--stability-ids 1..400] [--gate-ids IDS]
+[--carry-scores SUMMARY_CSV] [--no-lambda] [--lambda-ids IDS] [--jobs 1]``.
 """
 
 from __future__ import annotations

@@ -387,15 +387,16 @@ class SparseCodingSaliency(SaliencyMethod):
     1)`` (unit-L2 coding commutes with it); the L2 objective of eq. 9 is
     invariant, so the codes ``α̂`` and ``S_M`` are unchanged, and so is the
     L2 residual. Measured over 20 landmark dev meshes x 5 seeded random
-    rotations (the rotation gate of ``reports/scs_readings/``, whose summary
-    gives the least Pearson r to the map of the unturned mesh). The L1 residual is not invariant (``|Q r|₁
-    != |r|₁``), and the per-axis scalings (``"minmax"``, ``"rank"``,
+    rotations (``reports/scs_readings/``): least Pearson r to the map of
+    the unturned mesh 1 - 4e-12. The L1 residual is not invariant
+    (``|Q r|₁ != |r|₁``), and the per-axis scalings (``"minmax"``, ``"rank"``,
     ``"standard"``) break even the code invariance: the previous default
     (``"minmax"``, ``"l1"``) gave r down to -0.61. The map is invariant to
     translation, to uniform scaling (with ``scale="bounding_radius"``) and
     to permutations of the input (it permutes with the points). It is not
     invariant to the sampling density: neighbourhoods of ``k_min`` points
-    grow as the points thin out (see ``reports/scs_readings/``).
+    grow as the points thin out (a 1/4 subsample's map: median r 0.25 over
+    the same 20 meshes, ``reports/scs_readings/``).
     """
 
     name = "scs"
