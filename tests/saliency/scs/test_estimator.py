@@ -185,9 +185,9 @@ def test_the_default_map_is_rotation_invariant_and_per_axis_scaling_is_not(shape
     turned, _ = _turned(shape, seed)
     default = scs_map(shape, radius=0.08)
     # the joint normal scaling and the L2 residual: the same map up to round-off
-    # (measured 1 - r < 1e-12 here)
+    # (measured: largest difference 8e-15 here)
     assert np.allclose(scs_map(turned, radius=0.08), default, atol=1e-8)
-    # per-axis min-max scaling of the normal channels moves the map (r 0.5-0.9 here)
+    # per-axis min-max scaling of the normal channels moves the map (r 0.12-0.47 here)
     per_axis = dict(radius=0.08, feature_scaling="minmax")
     assert not np.allclose(scs_map(turned, **per_axis), scs_map(shape, **per_axis), atol=1e-3)
 
