@@ -2,7 +2,7 @@
 
 Each point's neighbourhood descriptor is sparse-coded over the descriptors of
 its surrounding neighbourhoods; the neighbourhood is salient when that code
-is long (many atoms, ``S_M``) and poor (large L1 residual, ``S_l``). The two
+is long (many atoms, ``S_M``) and poor (large residual, ``S_l``). The two
 codelengths are min–max normalised, fused, and accumulated onto the points.
 
 Everything is vectorised over neighbourhoods (numba kernels over CSR lists);
@@ -43,7 +43,7 @@ from saliency.geometry import (
 from saliency.params import Interval, Options, ParameterConstraints
 from saliency.scs._adaptive_radius import adaptive_radii
 from saliency.scs._features import FEATURE_SCALINGS, global_rarity, scale_channels
-from saliency.scs._sparse_coding import SOLVERS, codelengths, sparse_codes
+from saliency.scs._sparse_coding import RESIDUALS, SOLVERS, codelengths, sparse_codes
 from saliency.scs._surrounding import (
     nearest_value_first,
     ray_count,
@@ -58,7 +58,8 @@ RADIUS_RULES = ("knn_floor", "adaptive")
 ATOM_NORMS = ("none", "l2")
 # parameters that only change the codes or what is done with them: a sweep over
 # them reuses features, descriptors and dictionaries
-CODE_PARAMS = frozenset({"lam", "solver", "fusion", "accumulate", "code_tolerance"})
+CODE_PARAMS = frozenset({"lam", "solver", "fusion", "accumulate", "code_tolerance",
+                         "residual"})
 # neighbours per point in the normal-orientation graph (the k_min floor may give fewer)
 ORIENTATION_NEIGHBOURS = 10
 
@@ -274,11 +275,13 @@ class SparseCodingSaliency(SaliencyMethod):
     The defaults of the paper's open readings (``radius_rule``, ``radius``,
     ``k_min``, ``feature_scaling``, ``atom_norm``) are set by the study in
     ``reports/scs_readings/`` (``python -m benchmarks.studies.scs_readings``): unit-L2
-    coding of min–max scaled features over neighbourhoods of at least 30
-    points, the most stable reading under the paper's Fig. 9 noise within
-    1.5x the first build's cost. The first build, docs/PROTOCOL.md §1 read literally,
-    is ``radius_rule="knn_floor", radius=0.02, k_min=8,
-    feature_scaling="raw", atom_norm="none"``
+    coding of min–max scaled features (the normal's components scaled
+    jointly) with the L2 residual, over neighbourhoods of at least 30 points;
+    of the readings within 1.5x the first build's cost, stable under the
+    paper's Fig. 9 noise and rotation invariant, the best in AUC. The first
+    build, docs/PROTOCOL.md §1 read literally, is ``radius_rule="knn_floor",
+    radius=0.02, k_min=8, feature_scaling="raw", atom_norm="none",
+    residual="l1"``
     (:data:`benchmarks.studies.scs_readings.FIRST_BUILD`). ``lam`` and ``fusion``
     are the paper's.
 
@@ -317,10 +320,16 @@ class SparseCodingSaliency(SaliencyMethod):
     accumulate : {"sum", "mean"}
         **[choice]** Point saliency = sum (default) or mean of ``S_T`` over
         the neighbourhoods that contain the point.
-    feature_scaling : {"raw", "minmax", "rank", "standard"}
+    feature_scaling : {"raw", "minmax", "rank", "standard", "minmax_joint", "standard_joint"}
         **[choice]** Per-channel scaling of the point features (see
         :func:`saliency.scs._features.scale_channels`); ``d`` is computed from the
-        scaled first four channels and then scaled the same way.
+        scaled first four channels and then scaled the same way. The
+        ``"_joint"`` modes (default ``"minmax_joint"``) scale the normal's
+        three components by one map that turns with them
+        (:func:`saliency.scs._features.scale_vectors`): the per-axis modes
+        scale each component by its own range or spread, which a rotation
+        changes, so that the codes and the map depend on the pose (the
+        paper calls its features rotation invariant).
     atom_norm : {"none", "l2"}
         **[choice]** ``"none"`` codes the descriptors as they are (the first
         build). ``"l2"`` scales the signal and every atom to unit L2 norm
@@ -335,6 +344,13 @@ class SparseCodingSaliency(SaliencyMethod):
         two equal atoms it uses, and whether it uses both, is decided by
         round-off. 1e-6 merges what round-off separates (1e-12 relative)
         and nothing a real feature does.
+    residual : {"l2", "l1"}
+        **[choice]** Norm of the data codelength ``S_l = |F̄_i - Dα̂|``. The
+        paper writes L1 ("more robust") and calls its method rotation
+        invariant; the two cannot both hold, since a rotation of the normal
+        channels changes an L1 norm. ``"l2"`` (default) keeps the
+        invariance the paper claims and is the norm of the lasso's own
+        data term (eq. 9); ``"l1"`` is the paper's text (the first build).
     code_tolerance : float
         ``S_M = |α|₀`` counts the coefficients with ``|α_k| > code_tolerance
         · max_j |α_j|``: a threshold relative to the code's own scale, so
@@ -359,22 +375,28 @@ class SparseCodingSaliency(SaliencyMethod):
         then -1 padding); ``n_atoms_`` (N,) how many.
     codes_ : (N, R) sparse codes ``α̂`` (eq. 9), aligned with ``atoms_``.
     model_codelength_ : (N,) ``S_M = |α̂|₀``.
-    data_codelength_ : (N,) ``S_l = |F̄_i - Dα̂|₁``.
+    data_codelength_ : (N,) ``S_l = |F̄_i - Dα̂|`` (norm: ``residual``).
     neighbourhood_saliency_ : (N,) ``S_T`` (eq. 10).
 
     Notes
     -----
-    Rotation: the paper calls its features rotation invariant. What holds
-    exactly is weaker. Rotating the cloud rotates the normals with it, so the
-    descriptors and atoms are transformed by the same orthogonal map
-    ``Q = diag(rotation, 1, 1)``; the L2 objective of eq. 9 is invariant, so
-    the codes ``α̂`` and ``S_M`` are unchanged. The L1 residual ``S_l`` of
-    eq. 10 is not (``|Q r|₁ != |r|₁``), so the saliency map changes a little
-    (it stays highly correlated). ``feature_scaling="minmax"``/``"rank"``
-    rescale the normal channels per axis and break even the code invariance.
-    The map is invariant to translation, to uniform scaling (with
-    ``scale="bounding_radius"``) and to permutations of the input (it
-    permutes with the points).
+    Rotation: the paper calls its features rotation invariant. With the
+    defaults the map is, up to round-off. Rotating the cloud rotates the
+    normals with it and the joint scaling keeps that, so the descriptors and
+    atoms are transformed by one orthogonal map ``Q = diag(rotation, 1,
+    1)`` (unit-L2 coding commutes with it); the L2 objective of eq. 9 is
+    invariant, so the codes ``α̂`` and ``S_M`` are unchanged, and so is the
+    L2 residual. Measured over 20 landmark dev meshes x 5 seeded random
+    rotations (``reports/scs_readings/``): least Pearson r to the map of
+    the unturned mesh 1 - 4e-12. The L1 residual is not invariant
+    (``|Q r|₁ != |r|₁``), and the per-axis scalings (``"minmax"``, ``"rank"``,
+    ``"standard"``) break even the code invariance: the previous default
+    (``"minmax"``, ``"l1"``) gave r down to -0.61. The map is invariant to
+    translation, to uniform scaling (with ``scale="bounding_radius"``) and
+    to permutations of the input (it permutes with the points). It is not
+    invariant to the sampling density: neighbourhoods of ``k_min`` points
+    grow as the points thin out (a 1/4 subsample's map: median r 0.25 over
+    the same 20 meshes, ``reports/scs_readings/``).
     """
 
     name = "scs"
@@ -395,6 +417,7 @@ class SparseCodingSaliency(SaliencyMethod):
         "atom_norm": [Options(ATOM_NORMS)],
         "atom_tolerance": [Interval(Real, 0, 1, closed="left")],
         "code_tolerance": [Interval(Real, 0, 1, closed="left")],
+        "residual": [Options(RESIDUALS)],
         "solver": [Options(SOLVERS)],
         "chunk_size": [Interval(Integral, 1, None, closed="left")],
     }
@@ -412,10 +435,11 @@ class SparseCodingSaliency(SaliencyMethod):
         lam: float = 0.9,
         fusion: str = "product",
         accumulate: str = "sum",
-        feature_scaling: str = "minmax",
+        feature_scaling: str = "minmax_joint",
         atom_norm: str = "l2",
         atom_tolerance: float = 1e-6,
         code_tolerance: float = 1e-6,
+        residual: str = "l2",
         solver: str = "batched",
         chunk_size: int = 200_000,
     ):
@@ -434,6 +458,7 @@ class SparseCodingSaliency(SaliencyMethod):
         self.atom_norm = atom_norm
         self.atom_tolerance = atom_tolerance
         self.code_tolerance = code_tolerance
+        self.residual = residual
         self.solver = solver
         self.chunk_size = chunk_size
 
@@ -500,7 +525,9 @@ class SparseCodingSaliency(SaliencyMethod):
         normals = orient_normals(local, normals, neighbours=nearest)
 
         scaling = params["feature_scaling"]
-        first_four = scale_channels(np.column_stack([normals, gaussian]), scaling)
+        # the normal's three components share one map under the "_joint" scalings
+        first_four = scale_channels(np.column_stack([normals, gaussian]), scaling,
+                                    vector_columns=3)
         local_means = np.empty((n, 4))
         for start, stop, chunk in hoods:
             local_means[start:stop] = chunk.mean(first_four)
@@ -521,7 +548,8 @@ class SparseCodingSaliency(SaliencyMethod):
 
     @staticmethod
     def _codes(
-        stage: _Dictionaries, lam: float, solver: str, code_tolerance: float, chunk_size: int
+        stage: _Dictionaries, lam: float, solver: str, code_tolerance: float, residual: str,
+        chunk_size: int,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Steps 4–5: codes, ``S_M`` and ``S_l`` of every neighbourhood (cell order)."""
         n = len(stage.descriptors)
@@ -536,20 +564,22 @@ class SparseCodingSaliency(SaliencyMethod):
                 signals, dictionaries, lam, stage.n_atoms[start:stop], solver
             )
             model[start:stop], data[start:stop] = codelengths(
-                signals, dictionaries, codes[start:stop], code_tolerance
+                signals, dictionaries, codes[start:stop], code_tolerance, residual
             )
         return codes, model, data
 
     def _maps(self, points: np.ndarray, settings: list[dict[str, Any]], keep: bool) -> list:
         """Maps for settings that share every parameter outside :data:`CODE_PARAMS`."""
         stage = self._dictionaries(points, settings[0])
-        kept_key = (float(self.lam), self.solver, float(self.code_tolerance))
-        # per (λ, solver, tolerance): codes (only those of this instance's own
+        kept_key = (float(self.lam), self.solver, float(self.code_tolerance), self.residual)
+        # per (λ, solver, tolerance, residual): codes (only those of this instance's own
         # setting are kept, for the attributes), S_M and S_l
-        codes_cache: dict[tuple[float, str, float], tuple[Any, np.ndarray, np.ndarray]] = {}
+        codes_cache: dict[tuple[float, str, float, str],
+                          tuple[Any, np.ndarray, np.ndarray]] = {}
         neighbourhood_maps = []
         for params in settings:
-            key = (float(params["lam"]), params["solver"], float(params["code_tolerance"]))
+            key = (float(params["lam"]), params["solver"], float(params["code_tolerance"]),
+                   params["residual"])
             if key not in codes_cache:
                 codes, model, data = self._codes(stage, *key, int(params["chunk_size"]))
                 codes_cache[key] = (codes if keep and key == kept_key else None, model, data)
