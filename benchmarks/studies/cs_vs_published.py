@@ -7,6 +7,8 @@ the published map (one number per model and configuration):
 
 * ``cs`` — our CS with the docs/PROTOCOL.md §5 parameters (K = 100, r = 0.02 R);
 * ``cs_k500`` — our CS with K = 500, the default of the authors' program;
+* ``cs_principal`` — our CS with its grids along the shape's principal axes
+  (``frame="principal"``, the rotation-invariant reading);
 * ``ps``, ``ls``, ``rs`` — the other baselines, which should correlate with
   the published CS more than random does;
 * ``ss``, ``lee``, ``pw`` — the mesh/curvature peers, the same sanity check
@@ -41,6 +43,7 @@ from saliency import make_method
 CONFIGS: dict[str, tuple[str, dict]] = {
     "cs": ("cs", {}),
     "cs_k500": ("cs", {"n_clusters": 500}),
+    "cs_principal": ("cs", {"frame": "principal"}),
     "ps": ("ps", {}),
     "ls": ("ls", {}),
     "rs": ("rs", {}),

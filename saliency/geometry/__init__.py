@@ -8,6 +8,7 @@ method. The functions below are its kernels, usable on their own.
 * ``_neighbour_search``: ball and k-nearest searches on a uniform grid;
 * ``_neighbourhoods``: radius and k-nearest neighbourhoods (CSR) and their reductions;
 * ``_normals``: PCA frames and consistently oriented normals;
+* ``_frame``: the shape's own principal frame (axes that turn with the shape);
 * ``_curvature``: quadric height-field fits (Gaussian and mean curvature);
 * ``_fpfh``: Fast Point Feature Histograms and chi-square distances;
 * ``_mesh``: mesh operators (edges, cotangent Laplacian, mean curvature,
@@ -52,6 +53,7 @@ from saliency.geometry._fpfh import (
     pair_features,
     spfh,
 )
+from saliency.geometry._frame import FRAMES, principal_coordinates, principal_frame
 from saliency.geometry._mesh import (
     SimplifiedMesh,
     cluster_simplify,
@@ -123,6 +125,7 @@ from saliency.geometry._zernike import (
 
 __all__ = [
     "AREA_NEIGHBOURS",
+    "FRAMES",
     "MIN_DENSITY",
     "N_BINS",
     "N_FEATURES",
@@ -180,6 +183,8 @@ __all__ = [
     "patch_adjacency",
     "patch_means",
     "pca_frames",
+    "principal_coordinates",
+    "principal_frame",
     "quadric_coefficients",
     "quadric_curvatures",
     "quadric_residuals",

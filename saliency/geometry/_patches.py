@@ -60,12 +60,20 @@ def edge_length_graph(points: np.ndarray, adjacency: sparse.spmatrix) -> sparse.
     return sparse.csr_matrix((np.maximum(lengths, floor), (rows, cols)), shape=adjacency.shape)
 
 
+FARTHEST_TIE = 1e-9
+"""Relative distance within which :func:`farthest_point_sampling` counts rows as equally far."""
+
+
 def farthest_point_sampling(values: np.ndarray, count: int) -> np.ndarray:
     """Indices of ``count`` rows of ``values``, each the farthest (Euclidean) from those before.
 
-    The first is the row farthest from the mean row. Deterministic; the
-    choice follows the rows under a permutation, a rotation, a translation
-    and a uniform scale.
+    The first is the row farthest from the mean row. Distances within a
+    relative :data:`FARTHEST_TIE` of the farthest count as ties, and a tie
+    goes to the lowest row index [choice]: on a symmetric shape (the rim of a
+    vase) many rows are equally far, and without the tolerance round-off,
+    which a rotation changes, picked among them. Deterministic; the choice
+    follows the rows under a rotation, a translation and a uniform scale,
+    and under a permutation where no two rows tie.
 
     Parameters
     ----------
@@ -82,20 +90,25 @@ def farthest_point_sampling(values: np.ndarray, count: int) -> np.ndarray:
         raise ValueError(f"count: expected 1 <= count <= {n} (rows), got {count}")
     distance = np.sum((values - values.mean(axis=0)) ** 2, axis=1)
     chosen = np.empty(count, dtype=np.int64)
-    found = _farthest_points(np.ascontiguousarray(values), distance, chosen)
+    found = _farthest_points(np.ascontiguousarray(values), distance, chosen, FARTHEST_TIE)
     return chosen[:found]
 
 
 @numba.njit(cache=True, nogil=True)
-def _farthest_points(values, distance, chosen):  # pragma: no cover - compiled
+def _farthest_points(values, distance, chosen, tie):  # pragma: no cover - compiled
     n, dims = values.shape
     for index in range(chosen.shape[0]):
+        farthest = 0.0
+        for i in range(n):
+            farthest = max(farthest, distance[i])
+        if index and farthest <= 0:
+            return index
+        # the first row within the tie tolerance of the farthest (squared distances)
         pick = 0
         for i in range(n):
-            if distance[i] > distance[pick]:
+            if distance[i] >= farthest * (1.0 - 2.0 * tie):
                 pick = i
-        if index and distance[pick] <= 0:
-            return index
+                break
         chosen[index] = pick
         for i in range(n):
             total = 0.0

@@ -62,6 +62,7 @@ from scipy import sparse
 
 from saliency.base import SaliencyMethod, minmax
 from saliency.geometry import (
+    FRAMES,
     ShapeGeometry,
     bounding_radius,
     build_grid,
@@ -69,6 +70,7 @@ from saliency.geometry import (
     chi_square_rows,
     estimated_surface_area,
     over_row_blocks,
+    principal_coordinates,
     read_only,
     surface_area,
 )
@@ -81,6 +83,7 @@ from saliency.peers._supervoxels import _group_means, supervoxel_clusters
 
 DistanceUnit = Literal["sqrt_area", "radius"]
 DISTANCE_UNITS = ("sqrt_area", "radius")
+Frame = Literal["axes", "principal"]
 
 
 class ClusterSaliency(SaliencyMethod):
@@ -103,6 +106,15 @@ class ClusterSaliency(SaliencyMethod):
     distance_unit : {"sqrt_area", "radius"}
         Unit of the distances in the uniqueness weight ``1 / (1 + d^2)``
         (see the module docstring), **[choice]** ``"sqrt_area"``.
+    frame : {"axes", "principal"}
+        Axes of the voxel and seed grids of the supervoxel clustering.
+        ``"axes"`` (default, the authors' code): the coordinate axes, so the
+        clusters, and the map, change when the shape is turned: over 20 SHREC
+        dev meshes (the smallest of each class) x 5 random rotations the map
+        of the turned mesh correlates with the original's at min r 0.857,
+        median 0.982. ``"principal"``: the shape's own principal axes
+        (:func:`saliency.geometry.principal_coordinates`), a rotation-invariant
+        reading (min r 0.999 there) that is not the authors'.
     """
 
     name = "cs"
@@ -113,6 +125,7 @@ class ClusterSaliency(SaliencyMethod):
         "fpfh_importance": [Interval(Real, 0, None, closed="left")],
         "distribution_weight": [Interval(Real, 0, 1, closed="both")],
         "distance_unit": [Options(DISTANCE_UNITS)],
+        "frame": [Options(FRAMES)],
     }
 
     def __init__(
@@ -122,12 +135,14 @@ class ClusterSaliency(SaliencyMethod):
         fpfh_importance: float = 2.0,
         distribution_weight: float = 0.5,
         distance_unit: DistanceUnit = "sqrt_area",
+        frame: Frame = "axes",
     ):
         self.n_clusters = n_clusters
         self.radius = radius
         self.fpfh_importance = fpfh_importance
         self.distribution_weight = distribution_weight
         self.distance_unit = distance_unit
+        self.frame = frame
 
     def _compute(self, shape: ShapeGeometry) -> np.ndarray:
         faces = shape.faces
@@ -141,7 +156,8 @@ class ClusterSaliency(SaliencyMethod):
             # degenerate (zero-area) faces say nothing: estimate from the points then
             unit = np.sqrt(area if area > 0 else estimated_surface_area(centred))
         scaled = shape.transformed(centroid, unit)
-        x = scaled.points
+        # every distance below is the same in either frame: only the grids differ
+        x = principal_coordinates(scaled.points) if self.frame == "principal" else scaled.points
         described = scaled.point_set_fpfh(self.radius * bound / unit)
         descriptors, radius = described.descriptors, described.radius
         labels = supervoxel_clusters(

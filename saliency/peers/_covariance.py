@@ -15,9 +15,17 @@ docs/PROTOCOL.md §5 and marks every guess [choice]:
 3. **Covariance descriptor** of point ``i``: the covariance ``C_i`` (4 x 4) of
    the features of its neighbourhood.
 4. **Sigma set** (Hong et al. 2009), which maps the SPD matrix to a
-   Euclidean vector: with ``C_i + δI = L Lᵀ`` (Cholesky, ``δ`` a tiny ridge),
+   Euclidean vector: with ``C_i = L Lᵀ``,
    ``s_i = (μ_i, α√d L_1, …, α√d L_d, -α√d L_1, …, -α√d L_d)``, ``μ_i`` the
-   mean feature, ``d = 4``, ``α = 1``: 36 numbers.
+   mean feature, ``d = 4``, ``α = 1``: 36 numbers. **[choice]** ``L`` is the
+   symmetric square root ``C^{1/2}`` (any ``L`` with ``L Lᵀ = C`` gives the
+   same sigma points' covariance), not Hong et al.'s Cholesky factor: a
+   rotation ``Q`` of the shape turns the features, ``C -> Q C Qᵀ``, and
+   ``(Q C Qᵀ)^{1/2} = Q C^{1/2} Qᵀ``, so the sigma set turns by an orthogonal
+   map and the distinctness of step 5 does not change; the Cholesky factor
+   of ``Q C Qᵀ`` is not ``Q L`` (with it the map of a rotated real mesh
+   correlated with the original's at r 0.60, min over 6 SHREC meshes x 3
+   rotations).
 5. **Distinctness** (Margolin et al. 2013's PCA-based pattern
    distinctness): the L1 norm of ``s_i - mean(s)`` in the coordinates of
    the principal axes of all the sigma sets [choice: all components].
@@ -50,12 +58,14 @@ def sigma_set(means: np.ndarray, covariances: np.ndarray, alpha: float = 1.0) ->
     Returns
     -------
     (M, D + 2 D²) float64 array: ``μ``, then the columns of ``α√D L``, then
-    their negatives, with ``L`` the Cholesky factor of ``C + δI``
-    (``δ = 1e-9 · (1 + trace(C))``).
+    their negatives, with ``L = C^{1/2}`` the symmetric square root (negative
+    round-off eigenvalues taken as 0). Equivariant: for an orthogonal ``Q``,
+    ``(Q μ, Q C Qᵀ)`` gives the vector turned by an orthogonal map.
     """
     d = means.shape[1]
-    ridge = 1e-9 * (1.0 + np.trace(covariances, axis1=1, axis2=2))
-    factor = np.linalg.cholesky(covariances + ridge[:, None, None] * np.eye(d))
+    eigenvalues, vectors = np.linalg.eigh(covariances)
+    roots = np.sqrt(np.clip(eigenvalues, 0.0, None))
+    factor = (vectors * roots[:, None, :]) @ np.swapaxes(vectors, 1, 2)
     columns = alpha * np.sqrt(d) * np.swapaxes(factor, 1, 2).reshape(len(means), d * d)
     return np.concatenate([means, columns, -columns], axis=1)
 

@@ -6,7 +6,14 @@
 2. Gaussian-weighted averages ``G(H, σ)`` over Euclidean balls of radius
    ``2σ`` (their eq. 1), and the centre–surround map
    ``S_σ = |G(H, σ) - G(H, 2σ)|`` for ``σ ∈ {2, 3, 4, 5, 6} ε``,
-   ``ε = 0.3 %`` of the bounding-box diagonal.
+   ``ε = 0.3 %`` of the bounding-box diagonal. Lee et al.'s box is the
+   axis-aligned one (``frame="axes"``, the default), so the scales, and the
+   map, change a little when the shape is turned: over 20 SHREC dev meshes
+   (the smallest of each class) x 5 random rotations the map of the turned
+   mesh correlates with the original's at min r 0.956, median 0.998.
+   ``frame="principal"`` takes the box along the shape's principal axes
+   (:func:`saliency.geometry.principal_coordinates`), a rotation-invariant
+   reading that is not Lee et al.'s.
 3. Non-linear suppression (Itti et al. 1998): each ``S_σ`` is min–max
    normalised to [0, 1], then multiplied by ``(M - m̄)²`` with ``M = 1`` its
    global maximum and ``m̄`` the mean of its other local maxima (vertices
@@ -30,8 +37,13 @@ import numpy as np
 from scipy import sparse
 
 from saliency.base import SaliencyMethod, minmax
-from saliency.geometry import ShapeGeometry, gaussian_weighted_averages
-from saliency.params import Boolean, Interval, ListOf, ParameterConstraints
+from saliency.geometry import (
+    FRAMES,
+    ShapeGeometry,
+    gaussian_weighted_averages,
+    principal_coordinates,
+)
+from saliency.params import Boolean, Interval, ListOf, Options, ParameterConstraints
 
 
 def local_maxima(values: np.ndarray, adjacency: sparse.csr_matrix) -> np.ndarray:
@@ -81,6 +93,10 @@ class LeeSaliency(SaliencyMethod):
     suppression : bool
         Apply Itti's non-linear suppression to each scale before summing
         (Lee et al. do); ``False`` sums the min–max normalised maps.
+    frame : {"axes", "principal"}
+        Axes of the bounding box whose diagonal sets ``ε``: the coordinate
+        axes (Lee et al.; min r 0.956 under rotation, see the module
+        docstring) or the shape's principal axes (rotation invariant).
     """
 
     name = "lee"
@@ -89,6 +105,7 @@ class LeeSaliency(SaliencyMethod):
         "epsilon": [Interval(Real, 0, None, closed="neither")],
         "scales": [ListOf(Interval(Real, 0, None, closed="neither"))],
         "suppression": [Boolean()],
+        "frame": [Options(FRAMES)],
     }
 
     def __init__(
@@ -96,15 +113,18 @@ class LeeSaliency(SaliencyMethod):
         epsilon: float = 0.003,
         scales: Sequence[float] = (2, 3, 4, 5, 6),
         suppression: bool = True,
+        frame: str = "axes",
     ):
         self.epsilon = epsilon
         self.scales = scales
         self.suppression = suppression
+        self.frame = frame
 
     def _compute(self, shape: ShapeGeometry) -> np.ndarray:
         scales = np.asarray(self.scales, dtype=np.float64)
         points = shape.points
-        diagonal = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
+        boxed = principal_coordinates(points) if self.frame == "principal" else points
+        diagonal = float(np.linalg.norm(boxed.max(axis=0) - boxed.min(axis=0)))
         sigmas = scales * self.epsilon * diagonal
         curvature = shape.mean_curvature()
         adjacency = shape.vertex_adjacency()

@@ -18,7 +18,10 @@ on Tao et al. 2015's patches and descriptors, and every step is a
    ``background`` fraction of patches whose vertices' descriptors vary
    least about the patch mean (the trace of their covariance): smooth,
    uniform regions; plus the least varying patch of any graph component
-   without one, so that every chain is absorbed.
+   without one, so that every chain is absorbed. [choice] Variances (and the
+   first chain's times in step 4) equal to a relative ``1e-9`` rank by patch
+   order (:func:`saliency.peers._zernike_patches.tie_rounded`), so that the
+   copies of a symmetric part are not told apart by round-off.
 3. **Absorbed time** (outline): the expected number of steps before a
    random walk from each transient patch is absorbed, ``t = (I − Q)⁻¹ 1``
    (``Q`` the transient-to-transient transitions). [choice] The walk is on
@@ -49,7 +52,12 @@ from scipy.sparse.linalg import spsolve
 from saliency.base import minmax
 from saliency.geometry import ShapeGeometry
 from saliency.params import Interval, ParameterConstraints
-from saliency.peers._zernike_patches import PATCH_CONSTRAINTS, PatchGraphMethod, first_patches
+from saliency.peers._zernike_patches import (
+    PATCH_CONSTRAINTS,
+    PatchGraphMethod,
+    first_patches,
+    tie_rounded,
+)
 
 
 def absorbed_time(affinity: sparse.spmatrix, absorbing: np.ndarray) -> np.ndarray:
@@ -120,10 +128,12 @@ class LiuSaliency(PatchGraphMethod):
         spread = np.sum((vertex_descriptors - descriptors[labels]) ** 2, axis=1)
         variance = np.bincount(labels, weights=spread, minlength=n_patches) / np.bincount(
             labels, minlength=n_patches)
-        background = first_patches(affinity, np.argsort(variance, kind="stable"),
+        # copies of a patch (symmetric parts) rank by patch order, not by round-off
+        background = first_patches(affinity, np.argsort(tie_rounded(variance), kind="stable"),
                                    self.background)
         first = minmax(absorbed_time(affinity, background))
-        salient = first_patches(affinity, np.argsort(-first, kind="stable"), self.foreground)
+        salient = first_patches(affinity, np.argsort(-tie_rounded(first), kind="stable"),
+                                self.foreground)
         second = 1.0 - minmax(absorbed_time(affinity, salient))
         second[salient] = 1.0
         return 0.5 * (first + second)

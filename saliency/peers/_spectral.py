@@ -10,6 +10,14 @@ salient. Steps, as implemented here:
    dependency here, so meshes with more than ``max_vertices`` vertices are
    simplified by uniform-grid vertex clustering
    (:func:`saliency.geometry.cluster_simplify`) to about that many.
+   **[choice]** The clustering grid is laid along the mesh's own principal
+   axes (:func:`saliency.geometry.principal_coordinates`, signs settled by
+   the third moment), not the coordinate axes: QSlim does not depend on the
+   pose, and a grid along the coordinate axes made the map of a rotated
+   mesh correlate with the original's at r 0.54 on real SHREC meshes (min
+   over 6 meshes x 3 rotations); along the principal axes the map turns
+   with the mesh (min r over 20 dev meshes x 5 random rotations in
+   :class:`SpectralSaliency`).
 2. **Spectrum.** ``L φ = λ M φ`` with the cotangent Laplacian and its
    lumped mass (``laplacian="cotangent"``, docs/PROTOCOL.md §5) or, as in Song's
    eq. 1, the graph Laplacian with weights ``1 / |v_i - v_j|²``
@@ -68,6 +76,7 @@ from saliency.geometry import (
     cotangent_laplacian,
     gaussian_weighted_average,
     mesh_edges,
+    principal_coordinates,
 )
 from saliency.params import Interval, Options, ParameterConstraints
 
@@ -251,7 +260,10 @@ class SpectralSaliency(SaliencyMethod):
 
     def _compute(self, shape: ShapeGeometry) -> np.ndarray:
         points = shape.points
-        simplified = cluster_simplify(points, shape.faces, int(self.max_vertices))
+        # the grid along the principal axes; the spectrum and the cluster map do not
+        # depend on the frame the simplified vertices are expressed in
+        simplified = cluster_simplify(principal_coordinates(points), shape.faces,
+                                      int(self.max_vertices))
         if len(simplified.faces) == 0:
             raise ValueError("faces: no triangle survives simplification (degenerate mesh)")
         coarse = spectral_vertex_saliency(

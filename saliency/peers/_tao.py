@@ -28,6 +28,10 @@ or the segmentation, and every such detail is a [choice] (see also
    background patches with the smallest local distinctness" (text).
    [choice] The fraction ``background`` of patches of smallest ``D``, plus
    the least distinct patch of any graph component (step 5) without one.
+   The patch descriptors are rounded to a relative ``1e-9``
+   (:func:`saliency.peers._zernike_patches.patch_descriptors`), so that the
+   copies of a symmetric part tie exactly and the choices among them do
+   not turn with the shape.
 5. **Manifold ranking** (Zhou et al. 2004) "in the descriptor space of the
    patches" (text): ``f = (Dg − αW)⁻¹ y``, ``y`` the indicator of the
    queries, and saliency ``1 − f`` with ``f`` min–max normalised

@@ -27,6 +27,10 @@ PATCH_CONSTRAINTS: ParameterConstraints = {
 """The parameters Tao and Liu share: patch count, Zernike radius (fraction of R), background
 fraction, descriptor-graph neighbours."""
 
+TIE_RESOLUTION = 1e-9
+"""Resolution of the patch descriptors, relative to their largest magnitude (see
+:func:`patch_descriptors`)."""
+
 
 def patch_descriptors(shape: ShapeGeometry, n_patches: int, radius: float
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -42,11 +46,40 @@ def patch_descriptors(shape: ShapeGeometry, n_patches: int, radius: float
     -------
     labels : (N,) int64 patch labels
     vertex_descriptors : (N, 16) float64, every vertex's Zernike descriptor
-    descriptors : (P, 16) float64 patch descriptors, the means of their vertices'
+    descriptors : (P, 16) float64 patch descriptors, the means of their vertices',
+        rounded to multiples of :data:`TIE_RESOLUTION` times their largest magnitude
+
+    Notes
+    -----
+    **[choice]** The rounding makes patches that are copies of each other (the
+    repeated parts of a symmetric CAD model) tie exactly: their descriptors
+    otherwise differ by round-off, which a rotation of the shape changes, and
+    every discrete step after this one (the descriptor graph's nearest
+    patches, the least distinct or least varying patches) then chose among
+    the copies by round-off. Without it the maps of rotated SHREC meshes
+    correlated with the original's at r 0.85 (Tao, 20 dev meshes x 5
+    rotations; the symmetric bearing and mechanical part); with it, 1.000.
+    It moves a descriptor by at most ``5e-10`` of the largest.
     """
     labels = shape.patches(min(int(n_patches), max(1, shape.n_points // 10)))
     vertex_descriptors = shape.zernike_descriptors(radius * shape.bounding_radius())
-    return labels, vertex_descriptors, patch_means(labels, vertex_descriptors)
+    return labels, vertex_descriptors, tie_rounded(patch_means(labels, vertex_descriptors))
+
+
+def tie_rounded(values: np.ndarray) -> np.ndarray:
+    """``values`` rounded to multiples of ``TIE_RESOLUTION · max |values|`` (unchanged if all 0).
+
+    Parameters
+    ----------
+    values : float array, any shape
+
+    Returns
+    -------
+    float64 array of the same shape; values equal to that resolution become equal.
+    """
+    values = np.asarray(values, dtype=np.float64)
+    step = TIE_RESOLUTION * float(np.abs(values).max(initial=0.0))
+    return np.round(values / step) * step if step > 0 else values.copy()
 
 
 def first_patches(affinity: sparse.spmatrix, order: np.ndarray, fraction: float) -> np.ndarray:

@@ -7,8 +7,10 @@ mesh, the others the bare cloud of its vertices; its six conical
 spikes are salient features, so a constant map is a failure.
 
 Checks: shape, range [0, 1] and finite values; a map with real spread;
-determinism; permutation; translation with uniform scale; rotation; bad
-input; parameter declarations, values and their text round trip.
+determinism; permutation; translation with uniform scale; rotation (of the
+synthetic shape, and of real SHREC meshes under several random rotations
+when the shared data is there); bad input; parameter declarations, values
+and their text round trip.
 
 Documented exceptions (what a method cannot keep, and why) are the tables
 below; a method not in a table keeps the check exactly (to round-off).
@@ -23,6 +25,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 from sklearn.metrics import roc_auc_score
 
+from datasets.io import read_points
 from saliency import METHODS, make_method
 from saliency.params import format_value
 from tests.support.shapes import spiky_mesh, spiky_sphere
@@ -53,13 +56,36 @@ SIMILARITY_TOLERANCE = {
 ROTATION_CORRELATION = {
     "cs": 0.98,  # axis-aligned voxel and seed grids of the supervoxels (r 0.995 measured)
     "lee": 0.98,  # ε is a fraction of the axis-aligned bounding-box diagonal (r 0.999)
-    "pw": 0.85,  # Cholesky factors of Q C Qᵀ are not those of C (r 0.90-0.96 measured)
-    "ss": 0.7,  # axis-aligned clustering grid of the simplification (r 0.77 measured)
     # per-axis min-max scaling of the normal channels and the L1 residual (SCS's Notes):
     # r from -0.38 to 0.81 over three random rotations of this shape; nothing to assert
     "scs": None,
 }
 """Method -> minimum Pearson r of the map of a rotated shape (None: not invariant, skipped)."""
+
+REAL_MESHES = (342, 398, 52)
+"""SHREC 2007 dev ids of the real rotation check: a bearing and a vase (CAD models, regular
+and symmetric, where round-off decides ties) and glasses (scanned-like); 1,480-1,663 vertices."""
+
+REAL_ROTATIONS = (0, 1, 2)
+"""Seeds of the random rotations (``Rotation.random(random_state=seed)``) of each real mesh."""
+
+REAL_ROTATION_MINIMUM = {
+    # the paper's own constructs (Tasse's axis-aligned voxel grid, Lee's axis-aligned
+    # bounding box), kept as defaults; min r over 20 dev meshes x 5 rotations 0.857 and 0.956,
+    # their README Known limits; the invariant readings are frame="principal"
+    "cs": 0.85,
+    "lee": 0.95,
+    # not PW's construct: on the regularly meshed vase (398) its 16th and 17th neighbours tie,
+    # round-off picks one, and the normal orientation of 33 points follows (r 0.81 measured)
+    "pw": 0.8,
+    # the bearing (342): r 0.983 under every rotation (cause not isolated)
+    "ls": 0.98,
+    "scs": -1.0,  # per-axis min-max scaling of its normal channels (SCS's Notes; issue 28)
+}
+"""Method -> documented least Pearson r of a real mesh's map under rotation (default 0.99).
+
+A method not in the table is held to r >= 0.99 on every mesh and rotation, so a newly
+registered method inherits the check."""
 
 
 @dataclass(frozen=True)
@@ -145,6 +171,30 @@ def test_invariant_to_rotation(case):
         np.testing.assert_allclose(rotated, case.map, atol=EXACT)
     else:
         assert np.corrcoef(rotated, case.map)[0, 1] > minimum
+
+
+@pytest.fixture(scope="module")
+def real_meshes(shared_data) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """(id, vertices, faces) of every mesh in :data:`REAL_MESHES`."""
+    folder = shared_data / "shrec07-psb" / "Meshes"
+    return [(mesh, *read_points(folder / f"{mesh}.off")) for mesh in REAL_MESHES]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_invariant_to_rotation_on_real_meshes(name, real_meshes):
+    """The map of a randomly turned real mesh against the original's, every method, no skip."""
+    minimum = REAL_ROTATION_MINIMUM.get(name, 0.99)
+    for mesh, vertices, faces in real_meshes:
+        method = make_method(name, **FAST_PARAMS.get(name, {}))
+        original = method.compute(vertices, faces)
+        for seed in REAL_ROTATIONS:
+            rotation = Rotation.random(random_state=seed).as_matrix()
+            turned = method.compute(vertices @ rotation.T, faces)
+            if getattr(METHODS[name], "constant_by_design", False):
+                np.testing.assert_array_equal(turned, original)
+                continue
+            r = np.corrcoef(turned, original)[0, 1]
+            assert r >= minimum, f"{name} on mesh {mesh}, rotation seed {seed}: r {r:.4f}"
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -68,6 +68,16 @@ def spiky_mesh(subdivisions: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return vertices * (1 + height)[:, None], np.asarray(sphere.faces), height
 
 
+def lopsided_spiky_mesh(subdivisions: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`spiky_mesh` stretched (1, 0.8, 0.6) and bent by a quadratic term: distinct
+    principal variances and no mirror symmetry, so its principal frame is well defined.
+
+    Returns vertices (V, 3) and faces (F, 3)."""
+    vertices, faces, _ = spiky_mesh(subdivisions)
+    stretched = vertices * [1.0, 0.8, 0.6]
+    return stretched + 0.15 * stretched[:, [1, 2, 0]] ** 2, faces
+
+
 def path_graph(n: int) -> sparse.csr_matrix:
     """(n, n) adjacency of the path 0 - 1 - ... - n-1, unit edges."""
     i = np.arange(n - 1)

@@ -7,6 +7,7 @@ import pytest
 import trimesh
 from scipy import sparse
 from scipy.sparse import csgraph
+from scipy.spatial.transform import Rotation
 
 from saliency.geometry import (
     ShapeGeometry,
@@ -51,6 +52,21 @@ def test_farthest_point_sampling_by_hand():
     assert farthest_point_sampling(np.ones((4, 2)), 3).tolist() == [0]  # no distinct others
     with pytest.raises(ValueError, match="count"):
         farthest_point_sampling(line, 12)
+
+
+def test_farthest_point_sampling_breaks_near_ties_by_index_in_any_pose():
+    """A regular polygon: every vertex equally far from the mean, so round-off decides the
+    first pick unless near-ties go to the lowest index (and then the same in every pose)."""
+    angles = np.linspace(0.0, 2 * np.pi, 12, endpoint=False)
+    ring = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(12)])
+    assert farthest_point_sampling(ring, 2).tolist() == [0, 6]  # 6 is opposite 0
+    for seed in range(5):
+        turned = ring @ Rotation.random(random_state=seed).as_matrix().T + [3.0, -1.0, 2.0]
+        assert (farthest_point_sampling(turned, 4).tolist()
+                == farthest_point_sampling(ring, 4).tolist())
+    # a real gap (beyond the tolerance) is still the farthest, whatever its index
+    ring[9] *= 1.0 + 1e-6
+    assert farthest_point_sampling(ring, 1).tolist() == [9]
 
 
 def test_over_segmentation_is_a_connected_partition_of_the_count(bumpy_sphere):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
 
 import datasets
 from datasets.io import read_points, read_val
@@ -17,7 +18,7 @@ from saliency.peers._cluster import (
     cluster_statistics,
 )
 from saliency.peers._supervoxels import supervoxel_clusters
-from tests.support.shapes import spiky_mesh, spiky_sphere
+from tests.support.shapes import lopsided_spiky_mesh, spiky_mesh, spiky_sphere
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +36,7 @@ def test_registered_with_protocol_defaults():
     assert isinstance(method, ClusterSaliency)
     assert method.get_params() == {
         "n_clusters": 100, "radius": 0.02, "fpfh_importance": 2.0,
-        "distribution_weight": 0.5, "distance_unit": "sqrt_area",
+        "distribution_weight": 0.5, "distance_unit": "sqrt_area", "frame": "axes",
     }
 
 
@@ -125,3 +126,15 @@ def test_a_surface_fpfh_cannot_tell_apart_gets_the_constant_map(with_faces):
                                   np.zeros(len(model.points)))
     jitter = 1 + 1e-3 * np.random.default_rng(0).standard_normal(len(model.points))
     assert ClusterSaliency().compute(model.points * jitter[:, None], faces).std() > 0.05
+
+
+def test_the_principal_frame_reading_turns_with_the_shape():
+    """``frame="principal"`` lays the grids along the shape's axes: a turned shape, same map."""
+    vertices, faces = lopsided_spiky_mesh()
+    method = ClusterSaliency(frame="principal")
+    original = method.compute(vertices, faces)
+    for seed in range(3):
+        turned = vertices @ Rotation.random(random_state=seed).as_matrix().T
+        np.testing.assert_allclose(method.compute(turned, faces), original, atol=1e-6)
+    # the default (the authors' axis-aligned grids) is another clustering of the same shape
+    assert np.corrcoef(ClusterSaliency().compute(vertices, faces), original)[0, 1] < 1 - 1e-6

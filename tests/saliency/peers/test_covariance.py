@@ -59,6 +59,23 @@ def test_sigma_set_reconstructs_the_covariance():
     np.testing.assert_array_equal(vectors[:, 20:], -vectors[:, 4:20])
 
 
+def test_sigma_sets_of_turned_features_are_an_orthogonal_map_of_the_originals():
+    """Features turned by Q (covariances Q C Qᵀ): the sigma sets keep their pairwise
+    distances and their L1 norms in principal coordinates, so the distinctness is unchanged."""
+    rng = np.random.default_rng(1)
+    a = rng.normal(size=(40, 4, 4))
+    covariances = a @ np.swapaxes(a, 1, 2)
+    means = rng.normal(size=(40, 4))
+    turn = np.eye(4)
+    turn[:3, :3] = ortho_group.rvs(3, random_state=2)
+    original = sigma_set(means, covariances)
+    turned = sigma_set(means @ turn.T, turn @ covariances @ turn.T)
+    def pairwise(vectors):
+        return np.linalg.norm(vectors[:, None] - vectors[None], axis=2)
+    np.testing.assert_allclose(pairwise(turned), pairwise(original), atol=1e-9)
+    np.testing.assert_allclose(pca_distinctness(turned), pca_distinctness(original), atol=1e-8)
+
+
 def test_pca_distinctness_by_hand_and_under_rotation():
     # two clusters along one axis plus one outlier: the L1 norm in PCA coordinates
     vectors = np.array([[0.0, 0], [0, 0], [0, 0], [4, 0]])

@@ -8,6 +8,7 @@ from scipy import sparse
 
 from saliency import make_method
 from saliency.peers._tao import TaoSaliency, manifold_ranking, patch_distinctness
+from saliency.peers._zernike_patches import tie_rounded
 
 
 def test_registered_with_defaults():
@@ -51,3 +52,12 @@ def test_bad_input_is_rejected():
         TaoSaliency().compute(np.random.default_rng(0).normal(size=(10, 3)))
     with pytest.raises(ValueError, match="points"):
         TaoSaliency().compute(np.full((50, 3), np.nan))
+
+
+def test_tie_rounding_makes_round_off_copies_equal_and_keeps_real_differences():
+    values = np.array([[1.0, 0.25], [1.0 + 3e-16, 0.25 - 1e-17], [1.0 + 1e-6, 0.5]])
+    rounded = tie_rounded(values)
+    np.testing.assert_array_equal(rounded[0], rounded[1])
+    assert rounded[2, 0] > rounded[0, 0] and rounded[2, 1] > rounded[0, 1]
+    np.testing.assert_allclose(rounded, values, atol=1e-9)
+    np.testing.assert_array_equal(tie_rounded(np.zeros(3)), np.zeros(3))
