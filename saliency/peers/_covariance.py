@@ -25,7 +25,9 @@ docs/PROTOCOL.md §5 and marks every guess [choice]:
    map and the distinctness of step 5 does not change; the Cholesky factor
    of ``Q C Qᵀ`` is not ``Q L`` (with it the map of a rotated real mesh
    correlated with the original's at r 0.60, min over 6 SHREC meshes x 3
-   rotations).
+   rotations). With it, over 20 dev meshes x 5 random rotations, r >= 0.999
+   on 19 meshes and 0.81 on the regularly meshed vase 398, where nearest
+   neighbours tie and round-off flips the shared orientation of 33 normals.
 5. **Distinctness** (Margolin et al. 2013's PCA-based pattern
    distinctness): the L1 norm of ``s_i - mean(s)`` in the coordinates of
    the principal axes of all the sigma sets [choice: all components].
