@@ -7,27 +7,30 @@ docs/PROTOCOL.md §5 and marks every guess [choice]:
 
 1. **Neighbourhoods**: the ``k = 16`` nearest neighbours of each point (plus
    the point itself).
-2. **Per-point features** ``f = (n_x, n_y, n_z, κ)``: the PCA normal of the
+2. **Per-point features** ``f = (n_1, n_2, n_3, κ)``: the PCA normal of the
    neighbourhood, oriented consistently (outward on closed surfaces,
    :func:`saliency.geometry.orient_normals`), and the surface variation
    ``κ = λ₀ / (λ₀ + λ₁ + λ₂)`` (Pauly et al.) as the curvature [choice:
    dimensionless, so the descriptor does not depend on the model's scale].
+   **[choice]** The normal's components are taken along the shape's own
+   principal axes (:func:`saliency.geometry.principal_frame`, signs settled
+   by the third moment), not the coordinate axes: the Cholesky factor of
+   step 4 is not equivariant (that of ``Q C Qᵀ`` is not ``Q L``), so with the
+   file's axes the map of a rotated real mesh correlated with the
+   original's at r 0.60 (min over 6 SHREC meshes x 3 rotations). In the
+   principal frame, over 20 dev meshes x 5 random rotations: r >= 0.998 on
+   19 meshes and 0.905 on the regularly meshed vase 398, where nearest
+   neighbours tie and round-off flips the shared orientation of a few
+   normals. (The symmetric square root ``C^{1/2}``, equivariant in any
+   frame, was measured too: 0.81 on 398, and dev AUC / NSS / LCC 0.568 /
+   0.619 / 0.080 against 0.583 / 0.908 / 0.108 here; Hong et al.'s Cholesky
+   is kept.)
 3. **Covariance descriptor** of point ``i``: the covariance ``C_i`` (4 x 4) of
    the features of its neighbourhood.
 4. **Sigma set** (Hong et al. 2009), which maps the SPD matrix to a
-   Euclidean vector: with ``C_i = L Lᵀ``,
+   Euclidean vector: with ``C_i + δI = L Lᵀ`` (Cholesky, ``δ`` a tiny ridge),
    ``s_i = (μ_i, α√d L_1, …, α√d L_d, -α√d L_1, …, -α√d L_d)``, ``μ_i`` the
-   mean feature, ``d = 4``, ``α = 1``: 36 numbers. **[choice]** ``L`` is the
-   symmetric square root ``C^{1/2}`` (any ``L`` with ``L Lᵀ = C`` gives the
-   same sigma points' covariance), not Hong et al.'s Cholesky factor: a
-   rotation ``Q`` of the shape turns the features, ``C -> Q C Qᵀ``, and
-   ``(Q C Qᵀ)^{1/2} = Q C^{1/2} Qᵀ``, so the sigma set turns by an orthogonal
-   map and the distinctness of step 5 does not change; the Cholesky factor
-   of ``Q C Qᵀ`` is not ``Q L`` (with it the map of a rotated real mesh
-   correlated with the original's at r 0.60, min over 6 SHREC meshes x 3
-   rotations). With it, over 20 dev meshes x 5 random rotations, r >= 0.999
-   on 19 meshes and 0.81 on the regularly meshed vase 398, where nearest
-   neighbours tie and round-off flips the shared orientation of 33 normals.
+   mean feature, ``d = 4``, ``α = 1``: 36 numbers.
 5. **Distinctness** (Margolin et al. 2013's PCA-based pattern
    distinctness): the L1 norm of ``s_i - mean(s)`` in the coordinates of
    the principal axes of all the sigma sets [choice: all components].
@@ -43,7 +46,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from saliency.base import SaliencyMethod, minmax
-from saliency.geometry import ShapeGeometry, neighbourhood_covariances
+from saliency.geometry import ShapeGeometry, neighbourhood_covariances, principal_frame
 from saliency.params import Interval, ParameterConstraints
 
 
@@ -60,14 +63,12 @@ def sigma_set(means: np.ndarray, covariances: np.ndarray, alpha: float = 1.0) ->
     Returns
     -------
     (M, D + 2 D²) float64 array: ``μ``, then the columns of ``α√D L``, then
-    their negatives, with ``L = C^{1/2}`` the symmetric square root (negative
-    round-off eigenvalues taken as 0). Equivariant: for an orthogonal ``Q``,
-    ``(Q μ, Q C Qᵀ)`` gives the vector turned by an orthogonal map.
+    their negatives, with ``L`` the Cholesky factor of ``C + δI``
+    (``δ = 1e-9 · (1 + trace(C))``).
     """
     d = means.shape[1]
-    eigenvalues, vectors = np.linalg.eigh(covariances)
-    roots = np.sqrt(np.clip(eigenvalues, 0.0, None))
-    factor = (vectors * roots[:, None, :]) @ np.swapaxes(vectors, 1, 2)
+    ridge = 1e-9 * (1.0 + np.trace(covariances, axis1=1, axis2=2))
+    factor = np.linalg.cholesky(covariances + ridge[:, None, None] * np.eye(d))
     columns = alpha * np.sqrt(d) * np.swapaxes(factor, 1, 2).reshape(len(means), d * d)
     return np.concatenate([means, columns, -columns], axis=1)
 
@@ -134,7 +135,8 @@ class CovarianceSaliency(SaliencyMethod):
         variation = np.divide(
             eigenvalues[:, 0], total, out=np.zeros(shape.n_points), where=total > 0
         )
-        features = np.column_stack([shape.normals(k), np.clip(variation, 0.0, None)])
+        normals = shape.normals(k) @ principal_frame(shape.points)[1].T  # components along the axes
+        features = np.column_stack([normals, np.clip(variation, 0.0, None)])
         # one pass over the neighbourhoods, O(N D²) memory (1e6 points: ~0.2 GB)
         means, covariances = neighbourhood_covariances(features, shape.knn(k))
         return minmax(pca_distinctness(sigma_set(means, covariances, self.alpha)))

@@ -75,12 +75,14 @@ REAL_ROTATION_MINIMUM = {
     # their README Known limits; the invariant readings are frame="principal"
     "cs": 0.85,
     "lee": 0.95,
-    # not PW's construct: on the regularly meshed vase (398) its 16th and 17th neighbours tie,
-    # round-off picks one, and the normal orientation of 33 points follows (r 0.81 measured)
-    "pw": 0.8,
+    # not PW's construct: on the regularly meshed vase (398) nearest neighbours tie, round-off
+    # picks one, and the orientation of a few normals follows (r 0.905 measured)
+    "pw": 0.9,
     # the bearing (342): r 0.983 under every rotation (cause not isolated)
     "ls": 0.98,
-    "scs": -1.0,  # per-axis min-max scaling of its normal channels (SCS's Notes; issue 28)
+    # per-axis min-max scaling of its normal channels (SCS's Notes): r -0.11 measured on these
+    # meshes and rotations; issue 28 asks for 0.999 of SCS's next default
+    "scs": -0.2,
 }
 """Method -> documented least Pearson r of a real mesh's map under rotation (default 0.99).
 

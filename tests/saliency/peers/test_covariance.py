@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 from scipy.stats import ortho_group
 
 import datasets
@@ -15,7 +16,7 @@ from saliency.peers._covariance import (
     pca_distinctness,
     sigma_set,
 )
-from tests.support.shapes import fibonacci_sphere, spiky_sphere
+from tests.support.shapes import fibonacci_sphere, lopsided_spiky_mesh, spiky_sphere
 
 
 @pytest.fixture(scope="module")
@@ -59,21 +60,23 @@ def test_sigma_set_reconstructs_the_covariance():
     np.testing.assert_array_equal(vectors[:, 20:], -vectors[:, 4:20])
 
 
-def test_sigma_sets_of_turned_features_are_an_orthogonal_map_of_the_originals():
-    """Features turned by Q (covariances Q C Qᵀ): the sigma sets keep their pairwise
-    distances and their L1 norms in principal coordinates, so the distinctness is unchanged."""
+def test_normals_in_the_principal_frame_make_the_map_turn_with_the_cloud():
+    """The Cholesky factor of turned features is not the turned factor; with the normals'
+    components along the cloud's own axes a turned cloud gets the same map anyway."""
+    vertices, _ = lopsided_spiky_mesh()
+    original = CovarianceSaliency().compute(vertices)
+    for seed in range(3):
+        turned = vertices @ Rotation.random(random_state=seed).as_matrix().T
+        np.testing.assert_allclose(CovarianceSaliency().compute(turned), original, atol=1e-9)
     rng = np.random.default_rng(1)
-    a = rng.normal(size=(40, 4, 4))
-    covariances = a @ np.swapaxes(a, 1, 2)
-    means = rng.normal(size=(40, 4))
+    a = rng.normal(size=(1, 4, 4))
+    covariance = a @ np.swapaxes(a, 1, 2)
     turn = np.eye(4)
     turn[:3, :3] = ortho_group.rvs(3, random_state=2)
-    original = sigma_set(means, covariances)
-    turned = sigma_set(means @ turn.T, turn @ covariances @ turn.T)
-    def pairwise(vectors):
-        return np.linalg.norm(vectors[:, None] - vectors[None], axis=2)
-    np.testing.assert_allclose(pairwise(turned), pairwise(original), atol=1e-9)
-    np.testing.assert_allclose(pca_distinctness(turned), pca_distinctness(original), atol=1e-8)
+    factor = sigma_set(np.zeros((1, 4)), covariance)[:, 4:20]
+    turned_factor = sigma_set(np.zeros((1, 4)), turn @ covariance @ turn.T)[:, 4:20]
+    assert abs(np.linalg.norm(factor) - np.linalg.norm(turned_factor)) < 1e-9  # same trace
+    assert np.abs(turned_factor.reshape(4, 4) - factor.reshape(4, 4) @ turn.T).max() > 1e-3
 
 
 def test_pca_distinctness_by_hand_and_under_rotation():
