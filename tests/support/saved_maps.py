@@ -30,11 +30,11 @@ Where the maps come from (:data:`SAVED`):
   (real part ``shrec07``).
 * Tao, Liu, Wu, Leifman: made at 540fb42 (main when issue 22's work on them
   began).
-* SS, PW, Tao, Liu: saved again at 9cc694a, when issue 28 changed their maps on
-  purpose (the files deleted by hand, then saved by the command below): SS's
-  simplification grid along the principal axes, PW's symmetric-square-root
-  sigma sets, Tao's and Liu's tie-rounded descriptors and farthest-point
-  near-ties broken by index. Same meshes as before.
+* SS, Tao, Liu: saved again at 9cc694a, PW at 751d184, when issue 28 changed
+  their maps on purpose (the files deleted by hand, then saved by the command
+  below): SS's simplification grid along the principal axes, PW's normals
+  along the principal axes, Tao's and Liu's tie-rounded descriptors and
+  farthest-point near-ties broken by index. Same meshes as before.
 
 Save the maps of a method that has none yet (on purpose only, with the code
 the later work is to be checked against; an existing file is never replaced)::
@@ -98,7 +98,8 @@ _BEFORE_SEED_SPEED_UP = SavedSet(ONE_PER_CLASS, "commit 540fb42 (tests/saved_map
 _ROTATION_INVARIANT = "commit 9cc694a (issue 28: rotation-invariant constructs)"
 SAVED: dict[str, SavedSet] = {
     "cs": _BEFORE_PEER_SPEED_UP, "ls": _BEFORE_PEER_SPEED_UP,
-    "ps": _BEFORE_PEER_SPEED_UP, "pw": SavedSet(ONE_PER_CLASS, _ROTATION_INVARIANT),
+    "ps": _BEFORE_PEER_SPEED_UP,
+    "pw": SavedSet(ONE_PER_CLASS, "commit 751d184 (issue 28: normals along the principal axes)"),
     "ss": SavedSet(FIRST_EVEN, _ROTATION_INVARIANT), "lee": _BEFORE_MESH_SPEED_UP,
     "tao": SavedSet(ONE_PER_CLASS, _ROTATION_INVARIANT),
     "liu": SavedSet(ONE_PER_CLASS, _ROTATION_INVARIANT),
