@@ -69,8 +69,8 @@ def farthest_point_sampling(values: np.ndarray, count: int) -> np.ndarray:
 
     The first is the row farthest from the mean row. Distances within a
     relative :data:`FARTHEST_TIE` of the farthest count as ties, and a tie
-    goes to the lowest row index [choice]: on a symmetric shape (the rim of a
-    vase) many rows are equally far, and without the tolerance round-off,
+    goes to the lowest row index [choice]: on a symmetric shape (a ring of
+    points about an axis) many rows are equally far, and without the tolerance round-off,
     which a rotation changes, picked among them. Deterministic; the choice
     follows the rows under a rotation, a translation and a uniform scale,
     and under a permutation where no two rows tie.

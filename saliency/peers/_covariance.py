@@ -19,7 +19,7 @@ docs/PROTOCOL.md §5 and marks every guess [choice]:
    file's axes the map of a rotated real mesh correlated with the
    original's at r 0.60 (min over 6 SHREC meshes x 3 rotations). In the
    principal frame, over 20 dev meshes x 5 random rotations: r >= 0.998 on
-   19 meshes and 0.905 on the regularly meshed vase 398, where nearest
+   19 meshes and 0.905 on the four-legs mesh 398 (1,480 vertices), where nearest
    neighbours tie and round-off flips the shared orientation of a few
    normals. (The symmetric square root ``C^{1/2}``, equivariant in any
    frame, was measured too: 0.81 on 398, and dev AUC / NSS / LCC 0.568 /

@@ -63,8 +63,9 @@ ROTATION_CORRELATION = {
 """Method -> minimum Pearson r of the map of a rotated shape (None: not invariant, skipped)."""
 
 REAL_MESHES = (342, 398, 52)
-"""SHREC 2007 dev ids of the real rotation check: a bearing and a vase (CAD models, regular
-and symmetric, where round-off decides ties) and glasses (scanned-like); 1,480-1,663 vertices."""
+"""SHREC 2007 dev ids of the real rotation check: a bearing (342, a symmetric CAD part), a
+four-legged animal (398) and glasses (52), where round-off decided ties before issue 28;
+1,480-1,663 vertices."""
 
 REAL_ROTATIONS = (0, 1, 2)
 """Seeds of the random rotations (``Rotation.random(random_state=seed)``) of each real mesh."""
@@ -75,7 +76,7 @@ REAL_ROTATION_MINIMUM = {
     # their README Known limits; the invariant readings are frame="principal"
     "cs": 0.85,
     "lee": 0.95,
-    # not PW's construct: on the regularly meshed vase (398) nearest neighbours tie, round-off
+    # not PW's construct: on the four-legs mesh 398 nearest neighbours tie, round-off
     # picks one, and the orientation of a few normals follows (r 0.905 measured)
     "pw": 0.9,
     # the bearing (342): r 0.983 under every rotation (cause not isolated)
