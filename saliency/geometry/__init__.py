@@ -8,6 +8,7 @@ method. The functions below are its kernels, usable on their own.
 * ``_neighbour_search``: ball and k-nearest searches on a uniform grid;
 * ``_neighbourhoods``: radius and k-nearest neighbourhoods (CSR) and their reductions;
 * ``_normals``: PCA frames and consistently oriented normals;
+* ``_frame``: the shape's own principal frame (axes that turn with the shape);
 * ``_curvature``: quadric height-field fits (Gaussian and mean curvature);
 * ``_fpfh``: Fast Point Feature Histograms and chi-square distances;
 * ``_mesh``: mesh operators (edges, cotangent Laplacian, mean curvature,
@@ -59,6 +60,7 @@ from saliency.geometry._fpfh import (
     pair_features,
     spfh,
 )
+from saliency.geometry._frame import FRAMES, principal_coordinates, principal_frame
 from saliency.geometry._geodesics import geodesic_landmarks, landmark_mds
 from saliency.geometry._mesh import (
     SimplifiedMesh,
@@ -118,7 +120,11 @@ from saliency.geometry._row_blocks import (
     stable_argsort,
     stacked_over_row_blocks,
 )
-from saliency.geometry._sampling import farthest_point_sampling, interpolate_from_sample
+from saliency.geometry._sampling import (
+    FARTHEST_TIE,
+    farthest_point_sampling,
+    interpolate_from_sample,
+)
 from saliency.geometry._shape import SURFACE_NEIGHBOURS, ShapeGeometry
 from saliency.geometry._small_linalg import cholesky_solve, symmetric_eigen_3x3
 from saliency.geometry._spin_images import ball_spin_images, spin_images
@@ -134,6 +140,8 @@ from saliency.geometry._zernike import (
 
 __all__ = [
     "AREA_NEIGHBOURS",
+    "FARTHEST_TIE",
+    "FRAMES",
     "MIN_DENSITY",
     "N_BINS",
     "N_FEATURES",
@@ -195,6 +203,8 @@ __all__ = [
     "patch_adjacency",
     "patch_means",
     "pca_frames",
+    "principal_coordinates",
+    "principal_frame",
     "quadric_coefficients",
     "quadric_curvatures",
     "quadric_residuals",

@@ -28,7 +28,7 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse import csgraph
 
-from saliency.geometry._sampling import farthest_point_sampling
+from saliency.geometry._sampling import FARTHEST_TIE, farthest_point_sampling
 
 
 def over_segment(points: np.ndarray, graph: sparse.spmatrix, count: int) -> np.ndarray:
@@ -49,7 +49,7 @@ def over_segment(points: np.ndarray, graph: sparse.spmatrix, count: int) -> np.n
     every label is used and every patch is connected in ``graph``.
     """
     points = np.asarray(points, dtype=np.float64)
-    seeds = farthest_point_sampling(points, count)
+    seeds = farthest_point_sampling(points, count, tie=FARTHEST_TIE)
     n_components, component = csgraph.connected_components(graph, directed=False)
     if n_components > 1:
         seeded = np.zeros(n_components, dtype=bool)

@@ -21,16 +21,23 @@ if TYPE_CHECKING:  # the shape imports this module's users
 FPS_BLOCK = 32
 """Points per block of :func:`farthest_point_sampling`'s pruning."""
 
+FARTHEST_TIE = 1e-9
+"""Relative distance within which the patches' and Wu's samplers count rows as equally far
+(``tie=FARTHEST_TIE``; issue 28): on a symmetric shape many rows are equally far, and
+without the tolerance round-off, which a rotation changes, picked among them."""
+
 
 def farthest_point_sampling(
-    values: np.ndarray, count: int, *, start: int | None = None, stop_at_coincident: bool = True
+    values: np.ndarray, count: int, *, start: int | None = None, stop_at_coincident: bool = True,
+    tie: float = 0.0,
 ) -> np.ndarray:
     """Indices of ``count`` rows of ``values``, each the farthest (Euclidean) from those before.
 
     Each next sample is the row of largest squared distance to the samples so
     far, the first such row (lowest index) on a tie. Deterministic; with the
     default start the choice follows the rows under a permutation, a
-    rotation, a translation and a uniform scale.
+    rotation, a translation and a uniform scale (with ``tie > 0``, under a
+    permutation only where no two rows tie).
 
     Parameters
     ----------
@@ -47,6 +54,11 @@ def farthest_point_sampling(
         are exhausted the rest repeat the lowest index at distance 0
         (Leifman's samples and the EMD cells: what their own samplers did,
         kept so that no map or score moves).
+    tie : float
+        Relative tolerance **[choice]**: distances within ``tie`` of the largest
+        (relative, on the distance; ``1 - 2 tie`` on its square) count as equal, and the
+        lowest row index among them is taken, for the default start too. 0 (default):
+        exact ties only (Leifman, EMD). The patches and Wu pass :data:`FARTHEST_TIE`.
 
     Returns
     -------
@@ -70,8 +82,11 @@ def farthest_point_sampling(
     n = len(values)
     if not 1 <= count <= n:
         raise ValueError(f"count: expected 1 <= count <= {n} (rows), got {count}")
+    if not 0 <= tie < 0.5:
+        raise ValueError(f"tie: expected a relative tolerance in [0, 0.5), got {tie}")
     if start is None:
-        start = int(np.argmax(np.sum((values - values.mean(axis=0)) ** 2, axis=1)))
+        from_mean = np.sum((values - values.mean(axis=0)) ** 2, axis=1)
+        start = int(np.flatnonzero(from_mean >= from_mean.max() * (1.0 - 2.0 * tie))[0])
     elif not 0 <= start < n:
         raise ValueError(f"start: expected a row index in 0 .. {n - 1}, got {start}")
     if values.shape[1] == 3:
@@ -81,7 +96,7 @@ def farthest_point_sampling(
     rows = np.ascontiguousarray(values[order])
     chosen = np.empty(int(count), dtype=np.int64)
     found = _farthest_point_sampling(rows, order, int(start), chosen, FPS_BLOCK,
-                                     bool(stop_at_coincident))
+                                     bool(stop_at_coincident), float(tie))
     return chosen[:found]
 
 
@@ -98,7 +113,7 @@ def _morton_keys(points: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True, nogil=True)
-def _farthest_point_sampling(rows, order, start, chosen, block, stop_at_coincident):
+def _farthest_point_sampling(rows, order, start, chosen, block, stop_at_coincident, tie):
     # pragma: no cover - compiled
     """:func:`farthest_point_sampling` on the (N, D) rows in block order.
 
@@ -143,11 +158,14 @@ def _farthest_point_sampling(rows, order, start, chosen, block, stop_at_coincide
         top = block_top.max()
         if stop_at_coincident and top <= 0.0:
             return s + 1
+        # the first input index among the rows at the top (within the tie tolerance);
+        # a block's top is the exact largest distance of its rows, so no row is missed
+        floor = top * (1.0 - 2.0 * tie) if tie > 0.0 else top
         current = -1
-        for b in range(n_blocks):  # the first input index among the rows at the top
-            if block_top[b] == top:
+        for b in range(n_blocks):
+            if block_top[b] >= floor:
                 for i in range(b * block, min((b + 1) * block, n)):
-                    if nearest[i] == top and (current < 0 or order[i] < order[current]):
+                    if nearest[i] >= floor and (current < 0 or order[i] < order[current]):
                         current = i
     return chosen.shape[0]
 

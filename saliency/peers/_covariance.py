@@ -7,11 +7,24 @@ docs/PROTOCOL.md §5 and marks every guess [choice]:
 
 1. **Neighbourhoods**: the ``k = 16`` nearest neighbours of each point (plus
    the point itself).
-2. **Per-point features** ``f = (n_x, n_y, n_z, κ)``: the PCA normal of the
+2. **Per-point features** ``f = (n_1, n_2, n_3, κ)``: the PCA normal of the
    neighbourhood, oriented consistently (outward on closed surfaces,
    :func:`saliency.geometry.orient_normals`), and the surface variation
    ``κ = λ₀ / (λ₀ + λ₁ + λ₂)`` (Pauly et al.) as the curvature [choice:
    dimensionless, so the descriptor does not depend on the model's scale].
+   **[choice]** The normal's components are taken along the shape's own
+   principal axes (:func:`saliency.geometry.principal_frame`, signs settled
+   by the third moment), not the coordinate axes: the Cholesky factor of
+   step 4 is not equivariant (that of ``Q C Qᵀ`` is not ``Q L``), so with the
+   file's axes the map of a rotated real mesh correlated with the
+   original's at r 0.60 (min over 6 SHREC meshes x 3 rotations). In the
+   principal frame, over 20 dev meshes x 5 random rotations: r >= 0.998 on
+   19 meshes and 0.905 on the four-legs mesh 398 (1,480 vertices), where nearest
+   neighbours tie and round-off flips the shared orientation of a few
+   normals. (The symmetric square root ``C^{1/2}``, equivariant in any
+   frame, was measured too: 0.81 on 398, and dev AUC / NSS / LCC 0.568 /
+   0.619 / 0.080 against 0.583 / 0.908 / 0.108 here; Hong et al.'s Cholesky
+   is kept.)
 3. **Covariance descriptor** of point ``i``: the covariance ``C_i`` (4 x 4) of
    the features of its neighbourhood.
 4. **Sigma set** (Hong et al. 2009), which maps the SPD matrix to a
@@ -32,7 +45,12 @@ from typing import ClassVar
 import numpy as np
 
 from saliency.base import SaliencyMethod, minmax
-from saliency.geometry import ShapeGeometry, neighbourhood_covariances, one_blas_thread
+from saliency.geometry import (
+    ShapeGeometry,
+    neighbourhood_covariances,
+    one_blas_thread,
+    principal_frame,
+)
 from saliency.params import Interval, ParameterConstraints
 
 
@@ -121,7 +139,8 @@ class CovarianceSaliency(SaliencyMethod):
         variation = np.divide(
             eigenvalues[:, 0], total, out=np.zeros(shape.n_points), where=total > 0
         )
-        features = np.column_stack([shape.normals(k), np.clip(variation, 0.0, None)])
+        normals = shape.normals(k) @ principal_frame(shape.points)[1].T  # components along the axes
+        features = np.column_stack([normals, np.clip(variation, 0.0, None)])
         # one pass over the neighbourhoods, O(N D²) memory (1e6 points: ~0.2 GB)
         means, covariances = neighbourhood_covariances(features, shape.knn(k))
         return minmax(pca_distinctness(sigma_set(means, covariances, self.alpha)))

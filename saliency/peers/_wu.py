@@ -42,6 +42,7 @@ from scipy.spatial.distance import cdist
 
 from saliency.base import SaliencyMethod, minmax
 from saliency.geometry import (
+    FARTHEST_TIE,
     RADIUS_SLACK,
     ShapeGeometry,
     farthest_point_sampling,
@@ -169,7 +170,8 @@ def descriptor_clusters(descriptors: np.ndarray, count: int,
     centres : (C, K) float64, cluster means
     """
     descriptors = read_only(np.asarray(descriptors, dtype=np.float64))  # one kernel type
-    centres = descriptors[farthest_point_sampling(descriptors, min(count, len(descriptors)))]
+    centres = descriptors[farthest_point_sampling(descriptors, min(count, len(descriptors)),
+                                                  tie=FARTHEST_TIE)]
     squared_norms = np.sum(descriptors**2, axis=1)
     doubled = 2.0 * descriptors
     labels = _nearest_centres(squared_norms, doubled @ centres.T, np.sum(centres**2, axis=1))

@@ -7,8 +7,10 @@ mesh, the others the bare cloud of its vertices; its six conical
 spikes are salient features, so a constant map is a failure.
 
 Checks: shape, range [0, 1] and finite values; a map with real spread;
-determinism; permutation; translation with uniform scale; rotation; bad
-input; parameter declarations, values and their text round trip.
+determinism; permutation; translation with uniform scale; rotation (of the
+synthetic shape, and of real SHREC meshes under several random rotations
+when the shared data is there); bad input; parameter declarations, values
+and their text round trip.
 
 Documented exceptions (what a method cannot keep, and why) are the tables
 below; a method not in a table keeps the check exactly (to round-off).
@@ -23,6 +25,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 from sklearn.metrics import roc_auc_score
 
+from datasets.io import read_points
 from saliency import METHODS, make_method
 from saliency.params import format_value
 from tests.support.shapes import spiky_mesh, spiky_sphere
@@ -58,14 +61,38 @@ SIMILARITY_TOLERANCE = {
 ROTATION_CORRELATION = {
     "cs": 0.98,  # axis-aligned voxel and seed grids of the supervoxels (r 0.995 measured)
     "lee": 0.98,  # ε is a fraction of the axis-aligned bounding-box diagonal (r 0.999)
-    "pw": 0.85,  # Cholesky factors of Q C Qᵀ are not those of C (r 0.90-0.96 measured)
-    "ss": 0.7,  # axis-aligned clustering grid of the simplification (r 0.77 measured)
     "learned": 0.95,  # invariant features (FPFH, PCA, quadrics, geodesics); trees as above
-    # per-axis min-max scaling of the normal channels and the L1 residual (SCS's Notes):
-    # r from -0.38 to 0.81 over three random rotations of this shape; nothing to assert
-    "scs": None,
 }
-"""Method -> minimum Pearson r of the map of a rotated shape (None: not invariant, skipped)."""
+"""Method -> minimum Pearson r of the map of a rotated shape (default: equal to ``EXACT``)."""
+
+REAL_MESHES = (342, 398, 52)
+"""SHREC 2007 dev ids of the real rotation check: a bearing (342, a symmetric CAD part), a
+four-legged animal (398) and glasses (52), where round-off decided ties before issue 28;
+1,480-1,663 vertices."""
+
+REAL_ROTATIONS = (0, 1, 2)
+"""Seeds of the random rotations (``Rotation.random(random_state=seed)``) of each real mesh."""
+
+REAL_ROTATION_MINIMUM = {
+    # the paper's own constructs (Tasse's axis-aligned voxel grid, Lee's axis-aligned
+    # bounding box), kept as defaults; min r over 20 dev meshes x 5 rotations 0.857 and 0.956,
+    # their README Known limits; the invariant readings are frame="principal"
+    "cs": 0.85,
+    "lee": 0.95,
+    # not PW's construct: on the four-legs mesh 398 nearest neighbours tie, round-off
+    # picks one, and the orientation of a few normals follows (r 0.905 measured)
+    "pw": 0.9,
+    # the bearing (342): r 0.983 under every rotation (cause not isolated)
+    "ls": 0.98,
+    # the model fitted on the spiky shape, its invariant features: 0.9785 on mesh 398 under
+    # rotation seed 0 (0.9997+ elsewhere), the k-nearest ties of PW's figure moving its
+    # normal-variation features across a tree threshold
+    "learned": 0.97,
+}
+"""Method -> documented least Pearson r of a real mesh's map under rotation (default 0.99).
+
+A method not in the table is held to r >= 0.99 on every mesh and rotation, so a newly
+registered method inherits the check."""
 
 
 @dataclass(frozen=True)
@@ -160,14 +187,40 @@ def test_invariant_to_translation_and_uniform_scale(case):
 
 def test_invariant_to_rotation(case):
     minimum = ROTATION_CORRELATION.get(case.name, "exact")
-    if minimum is None:
-        pytest.skip(f"{case.name} is not rotation invariant (see ROTATION_CORRELATION)")
     rotation = Rotation.from_euler("zyx", [0.4, 1.2, -0.7]).as_matrix()
     rotated = case.compute(case.points @ rotation.T, case.faces)
     if minimum == "exact":
         np.testing.assert_allclose(rotated, case.map, atol=EXACT)
     else:
         assert np.corrcoef(rotated, case.map)[0, 1] > minimum
+
+
+@pytest.fixture(scope="module")
+def real_meshes(shared_data) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """(id, vertices, faces) of every mesh in :data:`REAL_MESHES`."""
+    folder = shared_data / "shrec07-psb" / "Meshes"
+    return [(mesh, *read_points(folder / f"{mesh}.off")) for mesh in REAL_MESHES]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_invariant_to_rotation_on_real_meshes(name, real_meshes, request):
+    """The map of a randomly turned real mesh against the original's, every method, no skip
+    (``learned``: the model fitted on the synthetic spiky shape, its invariant features)."""
+    minimum = REAL_ROTATION_MINIMUM.get(name, 0.99)
+    params = FAST_PARAMS.get(name, {})
+    if name == "learned":
+        params = {"model": request.getfixturevalue("learned_model")}
+    for mesh, vertices, faces in real_meshes:
+        method = make_method(name, **params)
+        original = method.compute(vertices, faces)
+        for seed in REAL_ROTATIONS:
+            rotation = Rotation.random(random_state=seed).as_matrix()
+            turned = method.compute(vertices @ rotation.T, faces)
+            if getattr(METHODS[name], "constant_by_design", False):
+                np.testing.assert_array_equal(turned, original)
+                continue
+            r = np.corrcoef(turned, original)[0, 1]
+            assert r >= minimum, f"{name} on mesh {mesh}, rotation seed {seed}: r {r:.4f}"
 
 
 @pytest.mark.parametrize("name", NAMES)

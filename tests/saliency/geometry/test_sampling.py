@@ -4,8 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
-from saliency.geometry import ShapeGeometry, farthest_point_sampling, interpolate_from_sample
+from saliency.geometry import (
+    FARTHEST_TIE,
+    ShapeGeometry,
+    farthest_point_sampling,
+    interpolate_from_sample,
+)
 
 
 def _brute_farthest_point_sampling(values, start, count):
@@ -75,3 +81,29 @@ def test_interpolation_keeps_sample_values_and_a_linear_field_between_close_samp
     out = interpolate_from_sample(sample, values, query)
     assert (out >= values[nearest].min(axis=1) - 1e-12).all()
     assert (out <= values[nearest].max(axis=1) + 1e-12).all()
+
+
+def test_farthest_point_sampling_by_hand():
+    line = np.column_stack([np.arange(11.0), np.zeros(11), np.zeros(11)])
+    # mean at 5: the first is the farthest (0 and 10 tie, the first wins), then 10, then 5
+    assert farthest_point_sampling(line, 3).tolist() == [0, 10, 5]
+    assert farthest_point_sampling(np.ones((4, 2)), 3).tolist() == [0]  # no distinct others
+    with pytest.raises(ValueError, match="count"):
+        farthest_point_sampling(line, 12)
+
+
+def test_farthest_point_sampling_breaks_near_ties_by_index_in_any_pose():
+    """A regular polygon: every vertex equally far from the mean, so round-off decides the
+    first pick unless near-ties go to the lowest index (and then the same in every pose)."""
+    angles = np.linspace(0.0, 2 * np.pi, 12, endpoint=False)
+    ring = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(12)])
+    assert farthest_point_sampling(ring, 2, tie=FARTHEST_TIE).tolist() == [0, 6]  # 6 is opposite 0
+    for seed in range(5):
+        turned = ring @ Rotation.random(random_state=seed).as_matrix().T + [3.0, -1.0, 2.0]
+        assert (farthest_point_sampling(turned, 4, tie=FARTHEST_TIE).tolist()
+                == farthest_point_sampling(ring, 4, tie=FARTHEST_TIE).tolist())
+    # a real gap (beyond the tolerance) is still the farthest, whatever its index
+    ring[9] *= 1.0 + 1e-6
+    assert farthest_point_sampling(ring, 1, tie=FARTHEST_TIE).tolist() == [9]
+    # without the tolerance round-off decides: the same only up to the ring's symmetry
+    assert len(farthest_point_sampling(ring, 4)) == 4

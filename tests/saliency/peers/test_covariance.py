@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 from scipy.stats import ortho_group
 
 import datasets
@@ -15,7 +16,7 @@ from saliency.peers._covariance import (
     pca_distinctness,
     sigma_set,
 )
-from tests.support.shapes import fibonacci_sphere, spiky_sphere
+from tests.support.shapes import fibonacci_sphere, lopsided_spiky_mesh, spiky_sphere
 
 
 @pytest.fixture(scope="module")
@@ -57,6 +58,25 @@ def test_sigma_set_reconstructs_the_covariance():
     columns = vectors[:, 4:20].reshape(5, 4, 4) / 2.0  # rows are the columns of √d L
     np.testing.assert_allclose(np.swapaxes(columns, 1, 2) @ columns, covariances, rtol=1e-6)
     np.testing.assert_array_equal(vectors[:, 20:], -vectors[:, 4:20])
+
+
+def test_normals_in_the_principal_frame_make_the_map_turn_with_the_cloud():
+    """The Cholesky factor of turned features is not the turned factor; with the normals'
+    components along the cloud's own axes a turned cloud gets the same map anyway."""
+    vertices, _ = lopsided_spiky_mesh()
+    original = CovarianceSaliency().compute(vertices)
+    for seed in range(3):
+        turned = vertices @ Rotation.random(random_state=seed).as_matrix().T
+        np.testing.assert_allclose(CovarianceSaliency().compute(turned), original, atol=1e-9)
+    rng = np.random.default_rng(1)
+    a = rng.normal(size=(1, 4, 4))
+    covariance = a @ np.swapaxes(a, 1, 2)
+    turn = np.eye(4)
+    turn[:3, :3] = ortho_group.rvs(3, random_state=2)
+    factor = sigma_set(np.zeros((1, 4)), covariance)[:, 4:20]
+    turned_factor = sigma_set(np.zeros((1, 4)), turn @ covariance @ turn.T)[:, 4:20]
+    assert abs(np.linalg.norm(factor) - np.linalg.norm(turned_factor)) < 1e-9  # same trace
+    assert np.abs(turned_factor.reshape(4, 4) - factor.reshape(4, 4) @ turn.T).max() > 1e-3
 
 
 def test_pca_distinctness_by_hand_and_under_rotation():
