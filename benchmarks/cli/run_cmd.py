@@ -67,9 +67,13 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def reproduce_methods(dataset) -> list[MethodSpec]:
     """The paper's method, RS, HS and the gold standard (when the data has participants and
-    allows a human baseline), then every other method."""
+    allows a human baseline), then every other method but the learned recipes (a recipe is
+    fitted per fold: ``pcsal run --cv``, ``reports/learned/``)."""
+    from benchmarks.runs.cross_validation import is_recipe
+
     names = ["scs", "rs"] + [m for m in available_methods() if m not in ("scs", "rs")]
-    specs = [parse_spec(name) for name in names if name in available_methods()]
+    specs = [spec for spec in (parse_spec(name) for name in names if name in available_methods())
+             if not is_recipe(spec)]
     first = dataset.load(dataset.ids[0])
     if first.participants and not dataset.no_human_baseline:
         specs[2:2] = [parse_spec(HUMAN), parse_spec(GOLD)]

@@ -159,7 +159,8 @@ def test_reproduce_method_list():
 
     labels = [s.label for s in reproduce_methods(TinyDataset(n=2))]
     assert labels[:4] == ["scs", "rs", "hs", "gold"]
-    assert sorted(labels) == sorted([*available_methods(), "hs", "gold"])
+    # every method but the learned recipe, which only --cv or --train can fit
+    assert sorted(labels) == sorted([*(set(available_methods()) - {"learned"}), "hs", "gold"])
     no_people = [s.label for s in reproduce_methods(TinyDataset(n=2, with_participants=False))]
     assert "hs" not in no_people and "gold" not in no_people and no_people[:2] == ["scs", "rs"]
 
