@@ -28,6 +28,7 @@ from sklearn.metrics import roc_auc_score
 from datasets.io import read_points
 from saliency import METHODS, make_method
 from saliency.params import format_value
+from tests.support.learned import fitted_model_file
 from tests.support.shapes import spiky_mesh, spiky_sphere
 
 NAMES = sorted(METHODS)
@@ -122,15 +123,8 @@ def shape() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def learned_model(shape, tmp_path_factory) -> str:
     """A ``learned`` model file fitted on the shape itself (target: the spikes' height), so
     that the checks see a real map; the method's own tests check fitting and the file."""
-    from saliency.geometry import ShapeGeometry
-    from saliency.learned import feature_matrix, fit_model, parse_feature_set, write_model
-
     vertices, _, height = shape
-    features = parse_feature_set("invariant")
-    matrix = feature_matrix(ShapeGeometry(vertices), features)
-    fitted = fit_model(matrix, height / height.max(), estimator="hgb", target_kind="map",
-                       features=features.text(), columns=features.names)
-    return str(write_model(fitted, tmp_path_factory.mktemp("learned") / "spiky.npz"))
+    return fitted_model_file(vertices, height / height.max(), tmp_path_factory.mktemp("learned"))
 
 
 @pytest.fixture(scope="module", params=NAMES)

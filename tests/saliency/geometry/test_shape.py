@@ -26,6 +26,7 @@ from saliency.geometry import (
 )
 from saliency.geometry._neighbourhoods import entry_blocks
 from tests.support.benchmark_fixtures import TinyDataset, counting
+from tests.support.learned import fitted_model_file
 from tests.support.shapes import fibonacci_sphere, spiky_sphere
 
 SQUARE = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]])
@@ -170,18 +171,22 @@ def test_the_runner_computes_each_fpfh_neighbourhood_once_per_model(tmp_path, mo
     assert radii == [0.01, 0.01, 0.1, 0.1]
 
 
-def test_every_method_gives_the_same_map_on_a_shared_geometry_as_alone():
+def test_every_method_gives_the_same_map_on_a_shared_geometry_as_alone(tmp_path):
     sphere = trimesh.creation.icosphere(subdivisions=3)
     rng = np.random.default_rng(7)
     vertices = sphere.vertices * (1 + 0.05 * rng.normal(size=(len(sphere.vertices), 1)))
     faces = sphere.faces
     names = sorted(METHODS)
-    alone = {name: make_method(name).compute(vertices, faces) for name in names}
+    radius = np.linalg.norm(vertices, axis=1)  # learned: a model fitted on this shape
+    params = {"learned": {"model": fitted_model_file(
+        vertices, (radius - radius.min()) / np.ptp(radius), tmp_path)}}
+    alone = {name: make_method(name, **params.get(name, {})).compute(vertices, faces)
+             for name in names}
     shared = ShapeGeometry(vertices, faces)
     for name in reversed(names):  # another order than alone, and every cache filled by others
         np.testing.assert_array_equal(
-            make_method(name).compute(vertices, faces, geometry=shared), alone[name], err_msg=name
-        )
+            make_method(name, **params.get(name, {})).compute(vertices, faces, geometry=shared),
+            alone[name], err_msg=name)
 
 
 def test_large_neighbour_lists_are_not_kept(cloud, monkeypatch):
