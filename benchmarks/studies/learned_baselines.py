@@ -178,7 +178,7 @@ def main(argv: list[str] | None = None) -> int:
         handle.write(text)
     with atomic_write(args.out / "summary.json") as handle:
         json.dump(numbers, handle, indent=2, default=float)
-    write_markdown_html(args.out / "summary.md")
+    write_markdown_html(args.out / "summary.md", "Learned baselines, cross-validated")
     return 0
 
 
