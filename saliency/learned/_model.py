@@ -41,7 +41,10 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
+
+from saliency.geometry import over_row_blocks
 
 FORMAT = "pcsal-learned/1"
 ESTIMATORS = ("hgb", "linear")
@@ -55,8 +58,6 @@ SIGNIFICANT_DIGITS = 9
 """Features are rounded to this many significant digits before a fit and a prediction, so
 that round-off (a permuted or rescaled input: 1e-14) does not flip a split whose threshold
 is a training value."""
-PREDICT_BLOCK = 8192
-"""Points walked through the trees at once (memory: block x trees int64 node indices)."""
 
 
 def pcsal_version() -> str:
@@ -136,21 +137,15 @@ class LearnedModel:
 
     def _raw_hgb(self, matrix: np.ndarray) -> np.ndarray:
         a = self.arrays
-        roots = a["tree_offsets"][:-1]
-        out = np.empty(len(matrix))
-        for start in range(0, len(matrix), PREDICT_BLOCK):
-            block = matrix[start:start + PREDICT_BLOCK]
-            rows = np.arange(len(block))[:, None]
-            node = np.broadcast_to(roots, (len(block), len(roots))).copy()
-            for _ in range(int(a["max_depth"])):
-                leaf = a["leaf"][node]
-                if leaf.all():
-                    break
-                x = block[rows, a["feature"][node]]
-                left = np.where(np.isnan(x), a["missing_left"][node], x <= a["threshold"][node])
-                node = np.where(leaf, node, np.where(left, a["left"][node], a["right"][node]))
-            out[start:start + len(block)] = a["value"][node].sum(axis=1)
-        return out + float(a["baseline"])
+        matrix = np.ascontiguousarray(matrix)
+        trees = (a["tree_offsets"][:-1].astype(np.int64), a["leaf"].astype(np.bool_),
+                 a["feature"].astype(np.int64), a["threshold"].astype(np.float64),
+                 a["missing_left"].astype(np.bool_), a["left"].astype(np.int64),
+                 a["right"].astype(np.int64), a["value"].astype(np.float64))
+        # each row walks the trees on its own: blocks of rows in threads, the same sums
+        sums = over_row_blocks(len(matrix), lambda start, stop: _tree_sums(
+            matrix[start:stop], *trees))
+        return np.concatenate(sums) + float(a["baseline"])
 
     # ------------------------------------------------------------ importances
     def importances(self) -> dict[str, float]:
@@ -319,3 +314,22 @@ def _fit_linear(matrix, target, weights, classify, seed) -> dict[str, np.ndarray
     fitted.fit(scaled, target, sample_weight=weights)
     return {"mean": mean, "scale": scale, "coef": np.ravel(fitted.coef_).astype(np.float64),
             "intercept": np.asarray(float(np.ravel(fitted.intercept_)[0]))}
+
+
+@numba.njit(cache=True, nogil=True)
+def _tree_sums(matrix, roots, leaf, feature, threshold, missing_left, left, right,
+               value):  # pragma: no cover - compiled
+    """Each row's sum of the trees' leaf values: every row walks every tree from its root
+    (NaN goes the way ``missing_left`` says, else left iff ``x <= threshold``)."""
+    out = np.zeros(matrix.shape[0])
+    for i in range(matrix.shape[0]):
+        total = 0.0
+        for root in roots:
+            node = root
+            while not leaf[node]:
+                x = matrix[i, feature[node]]
+                go_left = missing_left[node] if np.isnan(x) else x <= threshold[node]
+                node = left[node] if go_left else right[node]
+            total += value[node]
+        out[i] = total
+    return out
