@@ -19,6 +19,7 @@ import hashlib
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -334,7 +335,7 @@ def evaluate_model(task: ModelTask) -> ModelOutcome:
     return ModelOutcome(model.id, rows, maps)
 
 
-def _file_prediction(path, model: Model, task: ModelTask) -> np.ndarray:
+def _file_prediction(path: Path, model: Model, task: ModelTask) -> np.ndarray:
     """A ``file:`` map: one value per vertex or, under a per-face protocol, per face (a face
     count equal to the vertex count is read as faces there)."""
     if task.scoring_protocol.domain != "faces":

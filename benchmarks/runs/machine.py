@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 import platform
 import sys
+from collections.abc import Sequence
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -75,9 +76,10 @@ def numba_cpu() -> str:
     return llvm.get_host_cpu_name()
 
 
-def library_versions() -> dict[str, str | None]:
+def installed_versions(names: Sequence[str]) -> dict[str, str | None]:
+    """Installed version of each distribution in ``names`` (None when absent)."""
     versions: dict[str, str | None] = {}
-    for name in NUMERICAL_LIBRARIES:
+    for name in names:
         try:
             versions[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
@@ -97,7 +99,7 @@ def machine() -> dict[str, Any]:
         "simd": simd_level(),
         "blas": blas_libraries(),
         "numba_cpu": numba_cpu(),
-        "libraries": library_versions(),
+        "libraries": installed_versions(NUMERICAL_LIBRARIES),
         "environment": {name: os.environ[name] for name in NUMERICAL_ENVIRONMENT
                         if os.environ.get(name)},
     }

@@ -12,12 +12,11 @@ import json
 import subprocess
 from collections.abc import Sequence
 from datetime import datetime
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 from benchmarks import __version__
-from benchmarks.runs.machine import machine
+from benchmarks.runs.machine import installed_versions, machine
 from benchmarks.runs.specs import MethodSpec
 from datasets.io import write_json
 from datasets.model import Dataset
@@ -43,17 +42,6 @@ def git_commit(repo: Path = REPO) -> str:
     except (OSError, subprocess.SubprocessError):
         return "unknown"
     return commit + ("+dirty" if dirty else "")
-
-
-def dependency_versions() -> dict[str, str | None]:
-    """Installed version of each dependency (None when absent)."""
-    versions: dict[str, str | None] = {}
-    for name in DEPENDENCIES:
-        try:
-            versions[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            versions[name] = None
-    return versions
 
 
 def build_manifest(
@@ -84,7 +72,7 @@ def build_manifest(
         "run": run_name,
         "pcsal_version": __version__,
         "git_commit": git_commit(),
-        "dependencies": dependency_versions(),
+        "dependencies": installed_versions(DEPENDENCIES),
         "dataset": {
             "name": dataset.name,
             "spec": dataset_spec or dataset.name,

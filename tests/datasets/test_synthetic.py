@@ -171,6 +171,7 @@ def test_the_default_is_the_shipped_release_on_every_machine(monkeypatch):
         shipped = read_release()
         for model_id in dataset.ids:
             model = dataset.load(model_id)
+            # the same file's bytes read twice, not a computation: exact on any CPU
             np.testing.assert_array_equal(model.vertices, shipped[model_id].vertices)
             np.testing.assert_array_equal(dataset.salient_vertices(model_id),
                                           shipped[model_id].salient)

@@ -90,6 +90,7 @@ def test_every_reading_spells_out_the_study_parameters_and_parses():
 def test_perturbations_are_seeded_and_sized():
     points = bumpy_sphere_cloud(800)
     noisy = perturbed(points, "fig9_noise", seed=3)
+    # the same seeded computation twice in one process (determinism), not a committed value
     assert np.array_equal(noisy, perturbed(points, "fig9_noise", seed=3))
     jitter = perturbed(points, "jitter_1e-3R", seed=3) - points
     assert np.std(jitter) == pytest.approx(1e-3 * bounding_radius(points), rel=0.1)
