@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -147,3 +149,12 @@ def test_gate_rows_are_the_robustness_suites_subsample_and_seeded_rotations(shar
     expected = np.corrcoef(method.compute(clean.points),
                            small.to_vertices(method.compute(small.points)))[0, 1]
     assert rows.loc["subsample_0.25", "stability_pearson"] == pytest.approx(expected)
+
+
+def test_scs_defaults_are_the_reading_the_committed_study_chose():
+    summary = pd.read_csv(Path(__file__).parents[3] / "reports" / "scs_readings" / "summary.csv",
+                          index_col="config")
+    chosen = summary.index[summary["chosen"].eq("yes")]
+    assert len(chosen) == 1
+    defaults = make_method("scs").get_params()
+    assert {key: defaults[key] for key in READINGS[chosen[0]]} == READINGS[chosen[0]]
