@@ -93,6 +93,7 @@ from saliency.geometry._neighbourhoods import (
     knn_neighbourhoods,
     neighbourhood_grid,
     radius_neighbourhoods,
+    tie_ordered_nearest,
 )
 from saliency.geometry._normals import neighbourhood_covariances, orient_normals, pca_frames
 from saliency.geometry._patches import (
@@ -222,6 +223,7 @@ __all__ = [
     "surface_area",
     "surface_graph",
     "symmetric_eigen_3x3",
+    "tie_ordered_nearest",
     "triangle_areas",
     "validate_faces",
     "validate_points",

@@ -9,7 +9,8 @@ no per-entry temporaries).
 :func:`radius_neighbourhoods` (balls of :func:`effective_radii`, the radius
 floored at the ``k_min``-th neighbour's distance) and
 :func:`knn_neighbourhoods` build them, on a grid from
-:func:`neighbourhood_grid` or :func:`floored_grid`.
+:func:`neighbourhood_grid` or :func:`floored_grid`; :func:`tie_ordered_nearest`
+is the k-nearest query whose ties do not turn with round-off.
 """
 
 from __future__ import annotations
@@ -358,10 +359,96 @@ def floored_grid(points: np.ndarray, radius: float, k: int) -> PointGrid:
     return neighbourhood_grid(points, radii, ball_size)
 
 
+TIE_RESOLUTION = 1e-9
+"""Distances nearer than this fraction of the coordinates' scale tie (see tie_ordered_nearest)."""
+
+
+def tie_ordered_nearest(
+    tree: cKDTree, queries: np.ndarray, k: int, *, own: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The ``k`` nearest tree points of each query, nearest first, ties broken by index.
+
+    **[choice]** A k-d tree returns equidistant points in an order set by
+    its own splits, and round-off decides which of them a turned copy of
+    the cloud finds nearer: on a mirror-symmetric mesh the k-th neighbour
+    often ties, and another one changes that point's PCA normal and,
+    through the spanning forest of :func:`~saliency.geometry.orient_normals`,
+    the signs of many (SHREC mesh 398, 1,480 vertices: 21 exact ties at the
+    16th neighbour; under 5 random rotations 7-16 neighbourhoods differed and
+    up to 34 normals flipped, PW's map at r 0.903 with the original's).
+    Here distances are rounded to a grid of :data:`TIE_RESOLUTION` times the
+    largest distance of a tree point from the origin (the scale of the
+    coordinates' round-off, unchanged by a rotation about the origin), and
+    points are ordered by ``(rounded distance, not the query's own point,
+    index)``. The lists are prefixes of one total order (the ``k`` nearest
+    are the first ``k`` of the ``k' > k`` nearest) and the same under a
+    rotation unless a distance lies within round-off of a grid boundary.
+    Lists with no tie keep the tree's order, which is this one; a tie is
+    broken by index, so a permuted cloud may break it otherwise.
+
+    Parameters
+    ----------
+    tree : cKDTree
+        Over the ``N`` points.
+    queries : (Q, 3) float array
+    k : int
+        ``1 <= k <= N``.
+    own : (Q,) int array, optional
+        The tree point each query is, or -1: first among the points that tie
+        with it (its duplicates).
+
+    Returns
+    -------
+    distances : (Q, k) float64 array, point units, non-decreasing to within
+        the tie grid
+    indices : (Q, k) int64 array
+    """
+    n, n_queries = tree.n, len(queries)
+    if not 1 <= k <= n:
+        raise ValueError(f"k={k}: need 1 <= k <= number of points ({n})")
+    data = np.asarray(tree.data)
+    step = TIE_RESOLUTION * float(np.sqrt(np.einsum("ij,ij->i", data, data).max()))
+    own = np.full(n_queries, -1, np.int64) if own is None else np.asarray(own, np.int64)
+    # one more than asked, to see whether a tie at the k-th goes on past it
+    width = min(k + 1, n)
+    distances, indices = _query(tree, queries, width)
+    rounded = _rounded(distances, step)
+    out_distances, out_indices = distances[:, :k].copy(), indices[:, :k].astype(np.int64)
+    pending = np.flatnonzero((np.diff(rounded, axis=1) == 0).any(axis=1))
+    distances, indices, rounded = distances[pending], indices[pending], rounded[pending]
+    while len(pending):
+        # the k-th one's tie reaches the end of the list, and more points lie beyond it
+        cut = (rounded[:, -1] == rounded[:, k - 1]) & (width < n)
+        done = ~cut
+        order = np.lexsort((indices[done], indices[done] != own[pending[done], None],
+                            rounded[done]), axis=1)[:, :k]
+        out_distances[pending[done]] = np.take_along_axis(distances[done], order, axis=1)
+        out_indices[pending[done]] = np.take_along_axis(indices[done], order, axis=1)
+        pending, width = pending[cut], min(2 * width, n)
+        distances, indices = _query(tree, queries[pending], width)
+        rounded = _rounded(distances, step)
+    return out_distances, out_indices
+
+
+def _query(tree: cKDTree, queries: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """``tree.query(queries, k)`` as (Q, k) arrays, also for ``k = 1`` and no queries."""
+    if len(queries) == 0:
+        return np.empty((0, k)), np.empty((0, k), np.int64)
+    distances, indices = tree.query(queries, k=k, workers=kernel_threads())
+    return distances.reshape(len(queries), k), indices.reshape(len(queries), k)
+
+
+def _rounded(distances: np.ndarray, step: float) -> np.ndarray:
+    """Distances in units of the tie grid, rounded (exact when the grid is 0)."""
+    return np.rint(distances / step) if step > 0 else distances
+
+
 def knn_neighbourhoods(
     points: np.ndarray, k: int, *, tree: cKDTree | None = None
 ) -> Neighbourhoods:
     """Each point with its ``k`` nearest other points (PCL's ``nearestKSearch`` with ``k + 1``).
+
+    Ties are broken by index (:func:`tie_ordered_nearest`).
 
     Parameters
     ----------
@@ -374,8 +461,8 @@ def knn_neighbourhoods(
     Returns
     -------
     Neighbourhoods
-        ``k + 1`` entries per point, the centre first (unless duplicates tie
-        with it); ``radii`` is the distance to the ``k``-th neighbour.
+        ``k + 1`` entries per point, the centre first; ``radii`` is the
+        largest distance to a neighbour.
     """
     if not 1 <= k < len(points):
         raise ValueError(f"k={k}: need 1 <= k < number of points ({len(points)})")
@@ -383,14 +470,13 @@ def knn_neighbourhoods(
     n = len(points)
     indices = np.empty((n, k + 1), dtype=np.int64)
     radii = np.empty(n, dtype=np.float64)
-    # queries in chunks: only the indices and the last distance are kept (each query on its own)
+    # queries in chunks: only the indices and the largest distance are kept
     step = max(1, KNN_QUERY_ENTRIES // (k + 1))
     for start in range(0, n, step):
         stop = min(start + step, n)
-        distances, neighbours = tree.query(points[start:stop], k=k + 1,
-                                           workers=kernel_threads())
-        indices[start:stop] = neighbours
-        radii[start:stop] = distances[:, -1]
+        distances, indices[start:stop] = tie_ordered_nearest(
+            tree, points[start:stop], k + 1, own=np.arange(start, stop))
+        radii[start:stop] = distances.max(axis=1)
     return Neighbourhoods(
         indptr=np.arange(0, n * (k + 1) + 1, k + 1, dtype=np.int64),
         indices=indices.ravel(),

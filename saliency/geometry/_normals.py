@@ -12,7 +12,7 @@ import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
-from saliency.geometry._neighbourhoods import Neighbourhoods
+from saliency.geometry._neighbourhoods import Neighbourhoods, tie_ordered_nearest
 from saliency.geometry._row_blocks import read_only, stable_argsort, stacked_over_row_blocks
 from saliency.geometry._small_linalg import symmetric_eigen_3x3
 
@@ -163,7 +163,8 @@ def orient_normals(
         Neighbours of the orientation graph.
     neighbours : (N, k') int array, optional
         The graph's neighbours of every point (-1 = none), e.g. from
-        :meth:`Neighbourhoods.nearest`; default: the ``k`` nearest by a tree query.
+        :meth:`Neighbourhoods.nearest`; default: the ``k`` nearest
+        (:func:`~saliency.geometry.tie_ordered_nearest`).
 
     Returns
     -------
@@ -176,7 +177,7 @@ def orient_normals(
         return normals.copy()
     if neighbours is None:
         k = min(k, n - 1)
-        neighbours = cKDTree(points).query(points, k=k + 1)[1][:, 1:]
+        neighbours = tie_ordered_nearest(cKDTree(points), points, k + 1, own=np.arange(n))[1][:, 1:]
     elif neighbours.ndim != 2 or len(neighbours) != n:
         raise ValueError(
             f"neighbours: expected an (N, k) array with N = {n}, got {neighbours.shape}"

@@ -47,11 +47,11 @@ from saliency.geometry._neighbourhoods import (
     entry_blocks,
     knn_neighbourhoods,
     neighbourhood_grid,
+    tie_ordered_nearest,
 )
 from saliency.geometry._normals import edge_index_type, orient_normals, pca_frames
 from saliency.geometry._patches import over_segment
 from saliency.geometry._points import bounding_radius, validate_faces, validate_points
-from saliency.geometry._row_blocks import kernel_threads
 from saliency.geometry._surface_graph import knn_adjacency, surface_graph
 from saliency.geometry._zernike import zernike_descriptors
 
@@ -312,11 +312,10 @@ class ShapeGeometry:
         """Keep :meth:`knn` for every ``k`` of ``ks`` (those small enough to keep), from one
         query of the largest.
 
-        The ``k + 1`` nearest of a point are the first ``k + 1`` of its
-        larger list when its first ``k + 2`` distances there are strictly
-        increasing (no tie can reorder or swap them): the same indices and
-        radii as a query for ``k`` (each pair's distance is computed the same
-        way). The points with a tie there are queried for ``k`` on their own.
+        The lists of :func:`tie_ordered_nearest` are prefixes of one order,
+        so the ``k + 1`` nearest of a point are the first ``k + 1`` of its
+        larger list: the same indices as a query for ``k``, and the same
+        radii (each pair's distance is computed the same way).
         """
         ks = sorted({int(k) for k in ks if 1 <= k < self.n_points
                      and ("knn", int(k)) not in self._cache and self._keeps_knn(int(k))})
@@ -325,40 +324,33 @@ class ShapeGeometry:
         largest = ks[-1]
         indices = np.empty((self.n_points, largest + 1), dtype=np.int64)
         radii = {k: np.empty(self.n_points) for k in ks}
-        tied = {k: np.empty(self.n_points, dtype=bool) for k in ks}
-        step = max(1, KNN_QUERY_ENTRIES // (largest + 1))
-        for start in range(0, self.n_points, step):  # distances by chunks, as knn_neighbourhoods
-            stop = min(start + step, self.n_points)
-            distances, indices[start:stop] = self.tree().query(
-                self.points[start:stop], k=largest + 1, workers=kernel_threads())
-            increasing = np.diff(distances, axis=1) > 0
+        for hoods, distances in self._knn_chunks(largest, with_distances=True):
+            rows = hoods.centres
+            indices[rows] = hoods.indices.reshape(len(rows), largest + 1)
             for k in ks:
-                radii[k][start:stop] = distances[:, k]
-                tied[k][start:stop] = ~increasing[:, :k + 1].all(axis=1) if k < largest else False
+                radii[k][rows] = distances[:, :k + 1].max(axis=1)
         for k in ks:
             kept = indices if k == largest else indices[:, :k + 1].copy()
-            again = np.flatnonzero(tied[k])
-            if len(again):
-                tied_distances, kept[again] = self.tree().query(
-                    self.points[again], k=k + 1, workers=kernel_threads())
-                radii[k][again] = tied_distances[:, -1]
             self._once(("knn", k), lambda kept=kept, k=k: Neighbourhoods(
                 indptr=np.arange(0, self.n_points * (k + 1) + 1, k + 1, dtype=np.int64),
                 indices=kept.ravel(), radii=radii[k], centres=np.arange(self.n_points,
                                                                         dtype=np.int64)))
 
-    def _knn_chunks(self, k: int, dtype: type = np.int64) -> Iterator[Neighbourhoods]:
+    def _knn_chunks(self, k: int, dtype: type = np.int64, *, with_distances: bool = False
+                    ) -> Iterator[Any]:
         """:meth:`knn` in consecutive chunks of centres (each chunk's lists, the same as
-        :meth:`knn`'s: each query is answered on its own)."""
+        :meth:`knn`'s: each query is answered on its own); with their ``(M, k + 1)``
+        distances as well when ``with_distances``."""
         step = max(1, KNN_QUERY_ENTRIES // (k + 1))
         for start in range(0, self.n_points, step):
             stop = min(start + step, self.n_points)
-            distances, neighbours = self.tree().query(self.points[start:stop], k=k + 1,
-                                                      workers=kernel_threads())
-            yield Neighbourhoods(
+            distances, neighbours = tie_ordered_nearest(
+                self.tree(), self.points[start:stop], k + 1, own=np.arange(start, stop))
+            hoods = Neighbourhoods(
                 indptr=np.arange(0, (stop - start) * (k + 1) + 1, k + 1, dtype=np.int64),
-                indices=neighbours.astype(dtype).ravel(), radii=distances[:, -1],
+                indices=neighbours.astype(dtype).ravel(), radii=distances.max(axis=1),
                 centres=np.arange(start, stop, dtype=np.int64))
+            yield (hoods, distances) if with_distances else hoods
 
     def _transient_knn(self, k: int) -> Neighbourhoods:
         """:meth:`knn` with 32-bit indices (while they fit), made by chunks."""
