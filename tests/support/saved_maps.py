@@ -35,6 +35,10 @@ Where the maps come from (:data:`SAVED`):
   below): SS's simplification grid along the principal axes, PW's normals
   along the principal axes, Tao's and Liu's tie-rounded descriptors and
   farthest-point near-ties broken by index. Same meshes as before.
+* CS, LS, PS, PW: saved again at ef5faf9, when issue 28 broke the ties of the
+  k-nearest lists by index (:func:`saliency.geometry.tie_ordered_nearest`):
+  their maps moved where neighbours tie (on a tie-free cloud, a jittered mesh
+  42, the four maps were bit-identical before and after). Same meshes as before.
 
 Save the maps of a method that has none yet (on purpose only, with the code
 the later work is to be checked against; an existing file is never replaced)::
@@ -89,17 +93,15 @@ class SavedSet:
     source: str
 
 
-_BEFORE_PEER_SPEED_UP = SavedSet(ONE_PER_CLASS, "commit 6c36f7a (tests/peer_maps.py), "
-                                                "before the issue-22 speed-up")
 _BEFORE_MESH_SPEED_UP = SavedSet(FIRST_EVEN, "commit 08a6cbb (tests/peer_map_fixture.py), "
                                              "before the issue-22 speed-up")
 _BEFORE_SEED_SPEED_UP = SavedSet(ONE_PER_CLASS, "commit 540fb42 (tests/saved_maps.py), "
                                                 "before the issue-22 speed-up")
 _ROTATION_INVARIANT = "commit 9cc694a (issue 28: rotation-invariant constructs)"
+_TIES_BY_INDEX = SavedSet(ONE_PER_CLASS, "commit ef5faf9 (issue 28: k-nearest ties broken by "
+                                         "index)")
 SAVED: dict[str, SavedSet] = {
-    "cs": _BEFORE_PEER_SPEED_UP, "ls": _BEFORE_PEER_SPEED_UP,
-    "ps": _BEFORE_PEER_SPEED_UP,
-    "pw": SavedSet(ONE_PER_CLASS, "commit 751d184 (issue 28: normals along the principal axes)"),
+    "cs": _TIES_BY_INDEX, "ls": _TIES_BY_INDEX, "ps": _TIES_BY_INDEX, "pw": _TIES_BY_INDEX,
     "ss": SavedSet(FIRST_EVEN, _ROTATION_INVARIANT), "lee": _BEFORE_MESH_SPEED_UP,
     "tao": SavedSet(ONE_PER_CLASS, _ROTATION_INVARIANT),
     "liu": SavedSet(ONE_PER_CLASS, _ROTATION_INVARIANT),

@@ -70,6 +70,22 @@ def lopsided_spiky_mesh(subdivisions: int = 4) -> tuple[np.ndarray, np.ndarray]:
     return stretched + 0.15 * stretched[:, [1, 2, 0]] ** 2, faces
 
 
+def l_shaped_lattice_surface() -> np.ndarray:
+    """Integer lattice points on the surface of an L-shaped solid (a 10 x 6 x 4 block with a
+    4 x 6 x 8 one on its end): (325, 3), every point's neighbours at exactly tied distances,
+    and principal axes and third moments well defined (no symmetry of the whole)."""
+    def inside(p: np.ndarray) -> np.ndarray:
+        low = (p >= 0).all(axis=1) & (p[:, 1] <= 6)
+        return low & (((p[:, 0] <= 10) & (p[:, 2] <= 4)) | ((p[:, 0] <= 4) & (p[:, 2] <= 8)))
+
+    grid = np.stack(np.meshgrid(np.arange(11), np.arange(7), np.arange(9), indexing="ij"),
+                    axis=-1).reshape(-1, 3).astype(float)
+    solid = grid[inside(grid)]
+    steps = np.vstack([np.eye(3), -np.eye(3)])
+    outside = ~inside((solid[:, None, :] + steps).reshape(-1, 3)).reshape(len(solid), 6)
+    return solid[outside.any(axis=1)]
+
+
 def path_graph(n: int) -> sparse.csr_matrix:
     """(n, n) adjacency of the path 0 - 1 - ... - n-1, unit edges."""
     i = np.arange(n - 1)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
 
 from saliency.geometry import (
     ball_counts,
@@ -14,16 +15,18 @@ from saliency.geometry import (
     floored_balls,
     floored_grid,
     in_cell_order,
+    knn_neighbourhoods,
     kth_neighbour_distances,
     normalise_scale,
     orient_normals,
     pca_frames,
     quadric_curvatures,
     radius_neighbourhoods,
+    tie_ordered_nearest,
     validate_points,
 )
 from saliency.geometry._neighbour_search import _cell_bounds, _kth_smallest
-from tests.support.shapes import fibonacci_sphere
+from tests.support.shapes import fibonacci_sphere, l_shaped_lattice_surface
 
 
 def _rows(hoods, i):
@@ -162,6 +165,52 @@ def test_in_cell_order_renumbers(cloud):
     assert np.array_equal(local.points, cloud[grid.order])
     counts = ball_counts(local, local.points, 0.3)
     assert np.array_equal(counts, ball_counts(grid, cloud, 0.3)[grid.order])
+
+
+def _brute_force_tie_order(points, own, step):
+    """Every point of ``points`` for each query ``points[own]``, by (rounded distance, not
+    the query's own point, index): the order :func:`tie_ordered_nearest` promises."""
+    distances = np.linalg.norm(points[own][:, None, :] - points[None, :, :], axis=2)
+    index = np.broadcast_to(np.arange(len(points)), distances.shape)
+    order = np.lexsort((index, index != own[:, None], np.rint(distances / step)), axis=1)
+    return np.take_along_axis(distances, order, axis=1), order
+
+
+@pytest.mark.parametrize("k", [1, 3, 7, 27, 200])
+def test_tie_ordered_nearest_is_the_index_order_of_rounded_distances(k):
+    # a shifted lattice with a duplicate point: ties everywhere, and 6 at distance 1 (k = 3
+    # cuts that tie, so the query is widened)
+    lattice = np.array(np.meshgrid(*[np.arange(6.0)] * 3, indexing="ij")).reshape(3, -1).T
+    points = np.vstack([lattice + 10.0, lattice[[40]] + 10.0])
+    step = 1e-9 * np.linalg.norm(points, axis=1).max()
+    own = np.arange(len(points))
+    distances, indices = tie_ordered_nearest(cKDTree(points), points, k, own=own)
+    want_distances, want = _brute_force_tie_order(points, own, step)
+    np.testing.assert_array_equal(indices, want[:, :k])
+    np.testing.assert_allclose(distances, want_distances[:, :k], rtol=0, atol=1e-12)
+    assert (indices[:, 0] == own).all()  # the point before its duplicate (216 is 40's)
+    if k > 1:
+        assert indices[40, 1] == 216 and indices[216, 1] == 40
+
+
+def test_tie_ordered_lists_nest_and_do_not_turn_with_the_points():
+    """On a lattice surface a k-d tree's order of tied neighbours depends on the points'
+    round-off: rotated, 91-95 % of its 16-nearest lists held other points before."""
+    points = l_shaped_lattice_surface()
+    wide = knn_neighbourhoods(points, 40).indices.reshape(len(points), 41)
+    for k in (10, 16):
+        lists = knn_neighbourhoods(points, k).indices.reshape(len(points), k + 1)
+        np.testing.assert_array_equal(lists, wide[:, :k + 1])  # prefixes of one order
+        for seed in range(5):
+            turned = points @ Rotation.random(random_state=seed).as_matrix().T
+            np.testing.assert_array_equal(
+                knn_neighbourhoods(turned, k).indices.reshape(len(points), k + 1), lists)
+
+
+def test_tie_ordered_nearest_rejects_bad_k(cloud):
+    for k in (0, len(cloud) + 1):
+        with pytest.raises(ValueError, match=f"k={k}"):
+            tie_ordered_nearest(cKDTree(cloud), cloud[:3], k)
 
 
 def test_radius_neighbourhoods_with_k_min_floor(cloud):

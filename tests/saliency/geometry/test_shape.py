@@ -114,7 +114,7 @@ def test_point_set_fpfh_shares_normals_and_neighbourhoods_between_variants(cloud
 
 @pytest.mark.parametrize("lattice", [False, True])
 def test_nested_knn_lists_equal_their_own_queries(cloud, lattice):
-    # a lattice is full of exactly tied distances: its tied points are queried on their own
+    # a lattice is full of exactly tied distances: broken by index, the lists still nest
     points = (np.array(list(itertools.product(range(9), repeat=3)), dtype=float) if lattice
               else cloud)
     shape = ShapeGeometry(points)

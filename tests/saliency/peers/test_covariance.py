@@ -16,7 +16,12 @@ from saliency.peers._covariance import (
     pca_distinctness,
     sigma_set,
 )
-from tests.support.shapes import fibonacci_sphere, lopsided_spiky_mesh, spiky_sphere
+from tests.support.shapes import (
+    fibonacci_sphere,
+    l_shaped_lattice_surface,
+    lopsided_spiky_mesh,
+    spiky_sphere,
+)
 
 
 @pytest.fixture(scope="module")
@@ -77,6 +82,18 @@ def test_normals_in_the_principal_frame_make_the_map_turn_with_the_cloud():
     turned_factor = sigma_set(np.zeros((1, 4)), turn @ covariance @ turn.T)[:, 4:20]
     assert abs(np.linalg.norm(factor) - np.linalg.norm(turned_factor)) < 1e-9  # same trace
     assert np.abs(turned_factor.reshape(4, 4) - factor.reshape(4, 4) @ turn.T).max() > 1e-3
+
+
+def test_tied_neighbours_do_not_turn_the_map():
+    """Lattice points of an L-shaped surface: every neighbourhood ties. With the k-d tree's
+    order of ties (round-off picks the 16th neighbour, and the spanning-forest orientation of
+    the normals follows) the map of a turned copy correlated with the original's at r
+    0.46-0.72 (5 rotations); with ties broken by index it is the same to round-off (9e-13)."""
+    points = l_shaped_lattice_surface()
+    original = CovarianceSaliency().compute(points)
+    for seed in range(3):
+        turned = points @ Rotation.random(random_state=seed).as_matrix().T
+        np.testing.assert_allclose(CovarianceSaliency().compute(turned), original, atol=1e-9)
 
 
 def test_pca_distinctness_by_hand_and_under_rotation():
