@@ -16,8 +16,8 @@ Memory at 10^6 points: no list of more than :data:`KEPT_LIST_ENTRIES`
 entries is kept. Longer k-nearest lists (CS's normals and FPFH there) are
 made by chunks for the PCA and the orientation, and with 32-bit indices for
 the FPFH, then dropped; kept lists that ``point_set_fpfh`` needs at several
-``k`` come from one query of the largest (a prefix where no distance tie
-can reorder it; tied points are queried again). Balls over that size are
+``k`` come from one query of the largest (a prefix: ties are broken by
+index, :func:`~saliency.geometry.tie_ordered_nearest`). Balls over that size are
 made and reduced in blocks of centres
 (:meth:`~ShapeGeometry.over_radius_neighbourhoods`), with the same values
 either way. ``benchmarks/perf/bench_memory.py`` measures every bare-cloud

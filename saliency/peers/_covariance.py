@@ -18,13 +18,20 @@ docs/PROTOCOL.md §5 and marks every guess [choice]:
    step 4 is not equivariant (that of ``Q C Qᵀ`` is not ``Q L``), so with the
    file's axes the map of a rotated real mesh correlated with the
    original's at r 0.60 (min over 6 SHREC meshes x 3 rotations). In the
-   principal frame, over 20 dev meshes x 5 random rotations: r >= 0.998 on
-   19 meshes and 0.905 on the four-legs mesh 398 (1,480 vertices), where nearest
-   neighbours tie and round-off flips the shared orientation of a few
-   normals. (The symmetric square root ``C^{1/2}``, equivariant in any
-   frame, was measured too: 0.81 on 398, and dev AUC / NSS / LCC 0.568 /
-   0.619 / 0.080 against 0.583 / 0.908 / 0.108 here; Hong et al.'s Cholesky
-   is kept.)
+   principal frame, over 20 dev meshes x 5 random rotations: min r 1.000000
+   (6 digits), median 1.000000. That needs the k-nearest lists' ties broken
+   by index (:func:`saliency.geometry.tie_ordered_nearest`, **[choice]** of
+   the shared geometry): with the k-d tree's order of tied neighbours the
+   four-legs mesh 398 (1,480 vertices, 21 exact ties at the 16th neighbour)
+   was at r 0.903 (0.997+ on the 19 others): round-off picked another 16th
+   neighbour at 7-16 points, their PCA normals changed, and through the
+   spanning forest of :func:`saliency.geometry.orient_normals` up to 34
+   normals flipped (the neighbourhoods alone, signs kept: r 0.999; the
+   principal frame's signs did not move). (The symmetric square root
+   ``C^{1/2}``, equivariant in any frame, was measured too: 0.81 on 398,
+   and dev AUC / NSS / LCC 0.568 / 0.619 / 0.080 against 0.583 / 0.908 /
+   0.108 with the Cholesky factor, before the ties were broken by index;
+   Hong et al.'s Cholesky is kept.)
 3. **Covariance descriptor** of point ``i``: the covariance ``C_i`` (4 x 4) of
    the features of its neighbourhood.
 4. **Sigma set** (Hong et al. 2009), which maps the SPD matrix to a
