@@ -76,7 +76,7 @@ REAL_ROTATIONS = (0, 1, 2)
 
 REAL_ROTATION_MINIMUM = {
     # the paper's own constructs (Tasse's axis-aligned voxel grid, Lee's axis-aligned
-    # bounding box), kept as defaults; min r over 20 dev meshes x 5 rotations 0.857 and 0.956,
+    # bounding box), kept as defaults; min r over 20 dev meshes x 5 rotations 0.854 and 0.956,
     # their README Known limits; the invariant readings are frame="principal"
     "cs": 0.85,
     "lee": 0.95,
