@@ -26,12 +26,15 @@ docs/PROTOCOL.md §5 and marks every guess [choice]:
    was at r 0.903 (0.997+ on the 19 others): round-off picked another 16th
    neighbour at 7-16 points, their PCA normals changed, and through the
    spanning forest of :func:`saliency.geometry.orient_normals` up to 34
-   normals flipped (the neighbourhoods alone, signs kept: r 0.999; the
-   principal frame's signs did not move). (The symmetric square root
-   ``C^{1/2}``, equivariant in any frame, was measured too: 0.81 on 398,
-   and dev AUC / NSS / LCC 0.568 / 0.619 / 0.080 against 0.583 / 0.908 /
+   normals flipped (the neighbourhoods alone, signs kept: r 0.999). The
+   principal frame's signs did not move, though on 398 the third axis's sum
+   of cubes is only 2e-7 of the sum of their absolute values: a mesh more
+   nearly mirror-symmetric could leave that sign to round-off. (The
+   symmetric square root ``C^{1/2}``, equivariant in any frame, was
+   measured too: 0.81 on 398, and dev AUC / NSS / LCC 0.568 / 0.619 / 0.080 against 0.583 / 0.908 /
    0.108 with the Cholesky factor, before the ties were broken by index;
-   Hong et al.'s Cholesky is kept.)
+   Hong et al.'s Cholesky is kept. With them broken by index: 0.583 / 0.909
+   / 0.108 over the 190 landmark dev meshes, 104 of which moved.)
 3. **Covariance descriptor** of point ``i``: the covariance ``C_i`` (4 x 4) of
    the features of its neighbourhood.
 4. **Sigma set** (Hong et al. 2009), which maps the SPD matrix to a
