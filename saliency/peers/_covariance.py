@@ -31,10 +31,11 @@ docs/PROTOCOL.md §5 and marks every guess [choice]:
    of cubes is only 2e-7 of the sum of their absolute values: a mesh more
    nearly mirror-symmetric could leave that sign to round-off. (The
    symmetric square root ``C^{1/2}``, equivariant in any frame, was
-   measured too: 0.81 on 398, and dev AUC / NSS / LCC 0.568 / 0.619 / 0.080 against 0.583 / 0.908 /
-   0.108 with the Cholesky factor, before the ties were broken by index;
-   Hong et al.'s Cholesky is kept. With them broken by index: 0.583 / 0.909
-   / 0.108 over the 190 landmark dev meshes, 104 of which moved.)
+   measured too: 0.81 on 398, and dev AUC / NSS / LCC 0.568 / 0.619 /
+   0.080 against 0.583 / 0.908 / 0.108 with the Cholesky factor, before
+   the ties were broken by index; Hong et al.'s Cholesky is kept. With
+   them broken by index: 0.583 / 0.909 / 0.108 over the 190 landmark dev
+   meshes, 104 of which moved.)
 3. **Covariance descriptor** of point ``i``: the covariance ``C_i`` (4 x 4) of
    the features of its neighbourhood.
 4. **Sigma set** (Hong et al. 2009), which maps the SPD matrix to a
