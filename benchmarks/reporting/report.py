@@ -6,6 +6,7 @@ Layout (under ``<run>/report/`` unless told otherwise)::
     table1.md / .csv         per-class AUC (benchmarks.reporting.tables.table1)
     summary.md / .csv        per-method means of AUC, NSS, LCC (and the distribution metrics)
     table1_<metric>.md / .csv per-class table of each distribution metric the run scored
+    cross_validation.md / .csv per-model results of learned recipes, with the fold that scored each
     sweep_<metric>.md / .csv λ x fusion grids, when the run is a sweep
     figures/*.png, *.svg
 """
@@ -21,6 +22,7 @@ import pandas as pd
 
 from benchmarks.reporting import plots
 from benchmarks.reporting.figure_cache import qualitative_key, reused_files
+from benchmarks.reporting.folds_section import cross_validation_section
 from benchmarks.reporting.published import published_columns
 from benchmarks.reporting.report_sections import failure_lines, header_lines
 from benchmarks.reporting.tables import (
@@ -240,7 +242,8 @@ def write_report(
 
     The page is its sections in order: the header and failures
     (:mod:`benchmarks.reporting.report_sections`), map agreement, the
-    per-method summary, NSS and LCC, the distribution metrics, Table 1, the
+    per-method summary, the folds of learned recipes
+    (:mod:`benchmarks.reporting.folds_section`), NSS and LCC, the distribution metrics, Table 1, the
     sweep, the qualitative grids and the related reports; a section with
     nothing to show is left out. An ``index.html`` is written beside it.
 
@@ -274,6 +277,7 @@ def write_report(
         *_agreement_section(run, out),
         *_summary_section(run, summary, out),
         *failure_lines(run.results),
+        *cross_validation_section(run, out),
         *_nss_lcc_section(summary, present, figures, label=protocol_label(run)),
         *_distribution_section(run, summary, distribution, out=out, figures=figures),
         *(_table1_section(run, out, figures, published=published) if "auc" in present else []),

@@ -17,8 +17,9 @@ with their cards) and returns a :class:`FoldSpecs`: the runner's hook that
 gives each model the spec of its fold's file, under the recipe's label, so
 the results keep one method column and each row's ``params`` names the fit
 (its file and SHA-256) that scored it. The manifest's ``cross_validation``
-names the folds and their models; ``folds.csv`` lists model, group, fold and
-fit. :func:`check_not_trained_on` is what the runner calls first: a recipe
+names the folds, their models and the training dataset (the report's
+"Cross-validation" section shows them); ``folds.csv`` lists model, group,
+fold and fit. :func:`check_not_trained_on` is what the runner calls first: a recipe
 outside these two ways, or a model file fitted on a shape being scored, is
 a ``ValueError`` saying so.
 """
@@ -120,10 +121,14 @@ class FoldSpecs:
     ----------
     plan : FoldPlan
     fits : dict of (recipe label, fold) -> the spec of that fit's file
+    training : dict
+        The dataset the fits are trained on: its name, spec and checksum (with
+        ``--cv`` the run's own; with ``--train`` the other one, and its model count).
     """
 
     plan: FoldPlan
     fits: dict[tuple[str, int], MethodSpec] = field(default_factory=dict)
+    training: dict[str, Any] = field(default_factory=dict)
 
     def __call__(self, model_id: str, specs: Sequence[MethodSpec]) -> list[MethodSpec]:
         fold = self.plan.folds[model_id]
@@ -142,7 +147,7 @@ class FoldSpecs:
             folds.append({"fold": fold, "scored": self.plan.scored_ids(fold),
                           "trained_on": len(self.plan.training_ids(fold)), "fits": fits})
         return {"k": self.plan.k, "group": self.plan.group, "seed": self.plan.seed,
-                "folds": folds}
+                "training": self.training, "folds": folds}
 
     def table(self) -> pd.DataFrame:
         """One row per (model, recipe): its group, fold and the fit that scored it."""
@@ -185,13 +190,16 @@ def prepare_learned(dataset: Dataset, model_ids: Sequence[str], specs: Sequence[
         plan = plan_folds(dataset, ids, cv, group, seed)
     else:
         plan = FoldPlan(1, "train", seed, dict.fromkeys(ids, 0), dict.fromkeys(ids, "scored"))
-    hook = FoldSpecs(plan)
+    source = train if train is not None else dataset
+    hook = FoldSpecs(plan, training={
+        "dataset": source.name, "spec": train_spec if train is not None else dataset_spec,
+        "checksum": source.cached_checksum(),
+        "models": len(train.ids) if train is not None else len(ids)})
     needed = [parse_feature_set(Recipe.of(spec.params).features) for spec in recipes]
     union = FeatureSet(tuple(g for g in ("invariant", "pose") if any(g in f.groups for f in
                                                                      needed)),
                        tuple(dict.fromkeys(m for f in needed for m in f.maps)))
-    cache_features(train if train is not None else dataset,
-                   list(train.ids) if train is not None else ids, union, cache, jobs)
+    cache_features(source, list(train.ids) if train is not None else ids, union, cache, jobs)
     for spec in recipes:
         recipe = Recipe.of(spec.params)
         for fold in range(plan.k):

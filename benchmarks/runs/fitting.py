@@ -15,7 +15,6 @@ to score those shapes with it).
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,6 +40,8 @@ from saliency.learned import (
 
 ROWS_PER_MODEL = 2000
 """Training rows drawn per model (all positives are kept for target ``positives``)."""
+NOT_CROSS_VALIDATED = "not cross-validated"
+"""A card's ``cross_validated`` without scores (``pcsal fit --cv-folds 0``, a run's fold fit)."""
 
 
 @dataclass(frozen=True)
@@ -180,6 +181,21 @@ def fit_recipe(dataset: Dataset, model_ids: list[str], recipe: Recipe, *, cache:
                      seed=seed, info=info)
 
 
+def _json_ready(value: Any) -> Any:
+    """``value`` with NaN as None and other non-JSON values as text (strict JSON)."""
+    if isinstance(value, dict):
+        return {str(key): _json_ready(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_ready(item) for item in value]
+    if isinstance(value, float | np.floating):
+        return None if np.isnan(value) else float(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if value is None or isinstance(value, str | int | bool):
+        return value
+    return str(value)
+
+
 def card_path(model_path: str | os.PathLike) -> Path:
     """``MODEL.npz`` -> ``MODEL.card.json``."""
     path = Path(model_path)
@@ -189,7 +205,10 @@ def card_path(model_path: str | os.PathLike) -> Path:
 def write_fitted(model: LearnedModel, path: str | os.PathLike,
                  cv_scores: dict[str, Any] | None = None) -> tuple[Path, Path]:
     """Write the model file and its card (features with their invariance, the training data
-    and its checksum, the pcsal version, the importances and the cross-validated scores)."""
+    and its checksum, the pcsal version, the importances and the cross-validated scores:
+    ``cv_scores``, :func:`benchmarks.runs.fit_validation.cross_validate_recipe`'s entry, or
+    None for :data:`NOT_CROSS_VALIDATED`). A NaN (the standard error of one model) is
+    written as null."""
     written = write_model(model, path)
     features = parse_feature_set(model.features)
     training = {key: value for key, value in model.info.items() if key != "shape_hashes"}
@@ -204,8 +223,8 @@ def write_fitted(model: LearnedModel, path: str | os.PathLike,
                     for c in features.columns],
         "training": {**training, "n_models": len(model.info.get("model_ids", []))},
         "importances": model.importances(),
-        "cross_validated": cv_scores,
+        "cross_validated": NOT_CROSS_VALIDATED if cv_scores is None else cv_scores,
     }
     card_file = card_path(written)
-    write_json(card_file, json.loads(json.dumps(card, default=str)), indent=2)
+    write_json(card_file, _json_ready(card), indent=2)
     return written, card_file
