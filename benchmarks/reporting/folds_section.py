@@ -41,7 +41,8 @@ def _training_text(record: dict[str, Any]) -> str:
     if not training:
         return "the training dataset is not recorded (a run made before it was)"
     spec = portable_path_text(training.get("spec") or training["dataset"])
-    return (f"dataset `{spec}` ({training['dataset']}, checksum `{training['checksum']}`, "
+    name = "" if spec == training["dataset"] else f"{training['dataset']}, "
+    return (f"dataset `{spec}` ({name}checksum `{training['checksum']}`, "
             f"{training['models']} models)")
 
 
