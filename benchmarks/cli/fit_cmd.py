@@ -25,8 +25,14 @@ def _cv_line(entry: dict[str, Any]) -> str:
 
 
 def cmd_fit(args: argparse.Namespace) -> int:
+    from benchmarks.reporting.tables import summary_table
     from benchmarks.runs.cache import MapCache
-    from benchmarks.runs.fit_validation import check_cv_folds, cross_validate_recipe
+    from benchmarks.runs.fit_validation import (
+        check_cv_folds,
+        cross_validate_recipe,
+        cv_card_entry,
+        recipe_spec,
+    )
     from benchmarks.runs.fitting import NOT_CROSS_VALIDATED, Recipe, fit_recipe, write_fitted
     from benchmarks.runs.runner import check_execution, check_scoring
     from metrics.protocols import get_protocol
@@ -48,9 +54,12 @@ def cmd_fit(args: argparse.Namespace) -> int:
     cache = MapCache(args.cache_dir, enabled=not args.no_cache)
     scores = None
     if args.cv_folds:
-        scores = cross_validate_recipe(dataset, ids, recipe, cv_folds=args.cv_folds,
-                                       group=args.group, seed=args.seed, cache=cache,
-                                       dataset_spec=args.dataset, jobs=args.jobs, **scoring)
+        folds, run = cross_validate_recipe(dataset, ids, recipe, cv_folds=args.cv_folds,
+                                           group=args.group, seed=args.seed, cache=cache,
+                                           dataset_spec=args.dataset, jobs=args.jobs,
+                                           **scoring)
+        summary = summary_table(run).loc[recipe_spec(recipe).label]
+        scores = cv_card_entry(folds, summary, run.manifest["scoring"])
     fitted = fit_recipe(dataset, ids, recipe, cache=cache, seed=args.seed,
                         dataset_spec=args.dataset)
     model_file, card = write_fitted(fitted, args.output, cv_scores=scores)

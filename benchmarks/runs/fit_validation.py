@@ -28,6 +28,7 @@ from typing import Any
 from benchmarks.runs.cache import MapCache
 from benchmarks.runs.cross_validation import FoldSpecs, plan_folds, prepare_learned
 from benchmarks.runs.fitting import Recipe
+from benchmarks.runs.run_folder import LoadedRun, load_run
 from benchmarks.runs.specs import MethodSpec
 from datasets.model import Dataset
 
@@ -63,8 +64,8 @@ def cross_validate_recipe(dataset: Dataset, model_ids: Sequence[str], recipe: Re
                           cache: MapCache, dataset_spec: str = "",
                           metric_names: Sequence[str] | None = None,
                           weighting: str = "area", protocol: str = "mit",
-                          jobs: int = 1) -> dict[str, Any]:
-    """Score ``recipe`` by ``cv_folds``-fold cross-validation on ``model_ids``; the card entry.
+                          jobs: int = 1) -> tuple[FoldSpecs, LoadedRun]:
+    """Score ``recipe`` by ``cv_folds``-fold cross-validation on ``model_ids``.
 
     Parameters
     ----------
@@ -88,10 +89,12 @@ def cross_validate_recipe(dataset: Dataset, model_ids: Sequence[str], recipe: Re
 
     Returns
     -------
-    dict : :func:`cv_card_entry`.
+    folds : FoldSpecs
+        The plan and the fits (their files are gone with the scratch run).
+    run : LoadedRun
+        The scratch run read back (its rows and manifest, in memory); the
+        recipe's label is ``recipe_spec(recipe).label``.
     """
-    from benchmarks.reporting.tables import summary_table
-    from benchmarks.runs.run_folder import load_run
     from benchmarks.runs.runner import run_benchmark
 
     check_cv_folds(cv_folds, dataset, model_ids, group, seed)
@@ -104,10 +107,7 @@ def cross_validate_recipe(dataset: Dataset, model_ids: Sequence[str], recipe: Re
                       model_ids=model_ids, seed=seed, jobs=jobs, cache=cache, progress=False,
                       folds=folds, metric_names=metric_names, weighting=weighting,
                       protocol=protocol)
-        run = load_run(run_dir)
-        summary = summary_table(run).loc[spec.label]
-        scoring = run.manifest["scoring"]
-    return cv_card_entry(folds, summary, scoring)
+        return folds, load_run(run_dir)
 
 
 def cv_card_entry(folds: FoldSpecs, summary: Any, scoring: dict[str, Any]) -> dict[str, Any]:
@@ -117,7 +117,9 @@ def cv_card_entry(folds: FoldSpecs, summary: Any, scoring: dict[str, Any]) -> di
     ----------
     folds : FoldSpecs
     summary : Series
-        The recipe's row of :func:`benchmarks.reporting.tables.summary_table`.
+        The recipe's row of :func:`benchmarks.reporting.tables.summary_table`
+        of the scratch run (``<metric> mean``, ``<metric> se``, ``models``,
+        ``failures``; the caller, above the reporting room, computes it).
     scoring : dict
         The run manifest's ``scoring``.
     """

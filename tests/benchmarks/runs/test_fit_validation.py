@@ -9,8 +9,9 @@ import pandas as pd
 import pytest
 
 from benchmarks.cli import main
+from benchmarks.reporting.tables import summary_table
 from benchmarks.runs.cache import MapCache
-from benchmarks.runs.fit_validation import cross_validate_recipe
+from benchmarks.runs.fit_validation import cross_validate_recipe, cv_card_entry, recipe_spec
 from benchmarks.runs.fitting import NOT_CROSS_VALIDATED, Recipe
 from tests.support.benchmark_fixtures import TinyDataset
 
@@ -95,8 +96,10 @@ def test_class_folds_keep_classes_whole_and_the_entry_is_seeded(tmp_path):
     cache = MapCache(tmp_path / "c")
 
     def entry(seed):
-        return cross_validate_recipe(dataset, dataset.ids, Recipe("pose"), cv_folds=2,
-                                     group="class", seed=seed, cache=cache)
+        folds, run = cross_validate_recipe(dataset, dataset.ids, Recipe("pose"), cv_folds=2,
+                                           group="class", seed=seed, cache=cache)
+        summary = summary_table(run).loc[recipe_spec(Recipe("pose")).label]
+        return cv_card_entry(folds, summary, run.manifest["scoring"])
 
     first = entry(0)
     assert first["group"] == "class" and first["k"] == 2
