@@ -128,8 +128,14 @@ def test_fit_and_run_cv_from_the_command_line(tmp_path, capsys, monkeypatch):
     ids = get_dataset("synthetic").ids[:3]
     model = tmp_path / "pose.npz"
     assert main(["fit", "--dataset", "synthetic", "--models", ",".join(ids[:2]), "--features",
-                 "pose", "-o", str(model)]) == 0
-    assert "wrote" in capsys.readouterr().out and (tmp_path / "pose.card.json").is_file()
+                 "pose", "-o", str(model)]) == 2  # the default --cv-folds 5 needs 5 models
+    assert "--cv-folds 5 --group model: only 2 groups" in capsys.readouterr().err
+    assert main(["fit", "--dataset", "synthetic", "--models", ",".join(ids[:2]), "--features",
+                 "pose", "--cv-folds", "2", "-o", str(model)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    card = json.loads((tmp_path / "pose.card.json").read_text())
+    assert [f["models"] for f in card["cross_validated"]["folds"]] in ([ids[:1], ids[1:2]],
+                                                                      [ids[1:2], ids[:1]])
     assert read_model(model).info["model_ids"] == ids[:2]
     assert main(["run", "--dataset", "synthetic", "--models", ",".join(ids), "--methods",
                  "learned:features=pose", "--runs-dir", str(tmp_path), "--no-history",
