@@ -61,6 +61,12 @@ class SaliencyMethod:
         return {name: getattr(self, name) for name in self.param_names()}
 
     @classmethod
+    def map_identity(cls, params: dict[str, Any]) -> dict[str, Any]:
+        """The parameters that decide the map, for a cache key: all of ``params``
+        (:meth:`get_params`) unless a method knows some of them do not."""
+        return params
+
+    @classmethod
     def check_params(cls, params: dict[str, Any], context: str = "") -> None:
         """Check names and values of ``params`` (any subset) against ``_parameter_constraints``.
 

@@ -261,7 +261,8 @@ def store_fold_maps(dataset: Dataset, hook: FoldSpecs, cache: MapCache, seed: in
         params = fit.resolved_params(seed)
         for model_id in hook.plan.scored_ids(fold):
             model = dataset.load(model_id)
-            key = cache_key(LEARNED, params, model.content_hash(), code)
+            key = cache_key(LEARNED, LearnedSaliency.map_identity(params), model.content_hash(),
+                            code)
             if cache.get(key) is not None:
                 continue
             start = time.perf_counter()

@@ -145,7 +145,7 @@ def _method_point_maps(
     todo: list[tuple[MethodSpec, dict[str, Any], str]] = []
     for spec in specs:
         params = spec.resolved_params(seed)
-        key = cache_key(name, params, content, code)
+        key = cache_key(name, METHODS[name].map_identity(params), content, code)
         hit = cache.get(key)
         if hit is not None:
             out[spec.label] = (hit.values, hit.seconds, True)

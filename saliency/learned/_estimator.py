@@ -126,6 +126,15 @@ class LearnedSaliency(SaliencyMethod):
             params["model_sha256"] = file_sha256(params["model"])
         return params
 
+    @classmethod
+    def map_identity(cls, params: dict[str, Any]) -> dict[str, Any]:
+        """``params`` without the model file's path when its SHA-256 is known: the
+        content decides the map, so a fit copied or written to another folder
+        (each ``pcsal fit`` validates in a scratch folder) keeps its cached maps."""
+        if params.get("model_sha256") is None:
+            return params
+        return {key: value for key, value in params.items() if key != "model"}
+
     def recipe(self) -> dict[str, str]:
         """features, target and estimator of a fit, defaults filled in."""
         return {key: getattr(self, key) or default for key, default in self.RECIPE_DEFAULTS.items()}

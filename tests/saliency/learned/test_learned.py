@@ -155,6 +155,26 @@ def test_the_method_predicts_with_the_file(spiky, model_file):
     assert len(method.get_params()["model_sha256"]) == 64  # the cache tells two fits apart
 
 
+def test_a_copied_fit_keeps_its_cache_identity_and_another_fit_does_not(
+        model_file, rows, tmp_path):
+    _, path = model_file
+    copy = tmp_path / "elsewhere" / "copy.npz"
+    copy.parent.mkdir()
+    copy.write_bytes(path.read_bytes())
+    learned = type(make_method("learned"))
+    same = [learned.map_identity(make_method("learned", model=str(p)).get_params())
+            for p in (path, copy)]
+    assert same[0] == same[1] and "model" not in same[0]
+    features, matrix, height = rows
+    other = write_model(fit_model(matrix, height[::-1].copy(), estimator="hgb",
+                                  target_kind="map", features=features.text(),
+                                  columns=features.names), tmp_path / "other.npz")
+    assert learned.map_identity(make_method("learned", model=str(other)).get_params()) != same[0]
+    # without a known SHA-256 (no file yet) the path is all there is to tell fits apart
+    assert learned.map_identity({"model": "later.npz", "model_sha256": None})["model"] == \
+        "later.npz"
+
+
 def test_errors_name_the_file_and_both_sides(spiky, model_file, tmp_path, monkeypatch):
     path = model_file[1]
     vertices, _, _ = spiky
