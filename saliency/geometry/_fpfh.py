@@ -62,6 +62,30 @@ Weighting = Literal["pcl", "rusu2009"]
 TIE_TOLERANCE = 1e-12
 """Cosines closer than this count as equal when choosing the source point of a pair."""
 
+PARALLEL_TOLERANCE = 1e-5
+"""Sine of the angle between the source normal and the joining line at or below which a pair
+is rejected as parallel (PCL: ``|d x u| == 0`` exactly).
+
+**[choice]** PCL's exact zero is decided by round-off: where a pair's joining line is
+parallel to the source normal (across a thin wall), the exact zero of an axis-aligned model
+becomes ~1e-16 once it is turned, and the pair then counts with an arbitrary Darboux frame
+(``f1``, ``f2`` of the round-off, ``f3 = -1``). On SHREC mesh 342 (a bearing) 96 of 9,978
+low-scale pairs are exact zeros, ~1e-16 under a rotation, and the next sine is 0.011;
+counting them moved 96 SPFH and LS's map to r = 0.983 with its turned copy. Once turned,
+the sines of those pairs were 1e-17 to 1.3e-7 (the larger where a PCA normal is fixed by a
+near-collinear neighbourhood, eigenvalues 0 and 5e-14 of 3e-5, so it is off by ~1e-7): the
+tolerance sits between that and the next sine of the turned mesh (4.3e-3), 77 and 430 times
+away (the angle between the line and the normal 6e-4 degrees)."""
+
+HALF_TURN_TOLERANCE = 1e-5
+"""``f1`` within this of ``-pi`` (radians) is taken as ``pi``.
+
+**[choice]** ``f1 = atan2(w . n_t, u . n_t)`` of two opposite normals (across a thin wall,
+a pair not on the normal's line) is ``-pi`` or ``pi`` by the sign of a zero ``w . n_t``,
+which round-off decides once the model is turned; PCL bins them in its first and last bins
+of ``f1``. One angle, one bin: the last. The tolerance is :data:`PARALLEL_TOLERANCE`'s (the
+error of a PCA normal)."""
+
 
 def pair_features(
     p1: np.ndarray, n1: np.ndarray, p2: np.ndarray, n2: np.ndarray
@@ -75,12 +99,13 @@ def pair_features(
 
     Returns
     -------
-    f1 : (P,) float64, angle in radians in [-pi, pi]
+    f1 : (P,) float64, angle in radians in (-pi, pi] (see :data:`HALF_TURN_TOLERANCE`)
     f2 : (P,) float64 in [-1, 1]
     f3 : (P,) float64 in [-1, 1]
     valid : (P,) bool
         False where PCL rejects the pair (coincident points, or the line
-        joining them parallel to the source normal); features are 0 there.
+        joining them parallel to the source normal, up to
+        :data:`PARALLEL_TOLERANCE`); features are 0 there.
     """
     arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in (p1, n1, p2, n2)]
     features = np.empty((len(arrays[0]), 3))
@@ -123,7 +148,8 @@ def _pair_feature(p1, n1, p2, n2, out):  # pragma: no cover - compiled
     v1 = d2 * u[0] - d0 * u[2]
     v2 = d0 * u[1] - d1 * u[0]
     v_norm = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
-    if not (distance > 0 and v_norm > 0):
+    # |d x u| = distance sin(angle): parallel up to round-off is rejected, as exactly parallel
+    if not (distance > 0 and v_norm > PARALLEL_TOLERANCE * distance):
         out[0] = out[1] = out[2] = 0.0
         return False
     v0, v1, v2 = v0 / v_norm, v1 / v_norm, v2 / v_norm
@@ -131,8 +157,10 @@ def _pair_feature(p1, n1, p2, n2, out):  # pragma: no cover - compiled
     w1 = u[2] * v0 - u[0] * v2
     w2 = u[0] * v1 - u[1] * v0
     out[1] = _dot(v0, v1, v2, target[0], target[1], target[2])
-    out[0] = np.arctan2(_dot(w0, w1, w2, target[0], target[1], target[2]),
-                        _dot(u[0], u[1], u[2], target[0], target[1], target[2]))
+    f1 = np.arctan2(_dot(w0, w1, w2, target[0], target[1], target[2]),
+                    _dot(u[0], u[1], u[2], target[0], target[1], target[2]))
+    # -pi and pi are one angle (opposite normals) in PCL's first and last bins: pi for both
+    out[0] = np.pi if f1 < HALF_TURN_TOLERANCE - np.pi else f1
     out[2] = f3
     return True
 

@@ -65,6 +65,46 @@ def test_degenerate_pairs_are_rejected():
     assert not (f1.any() or f2.any() or f3.any())
 
 
+def test_a_pair_parallel_up_to_round_off_is_rejected_as_an_exactly_parallel_one():
+    """Across a thin wall the joining line is the normal: exactly parallel on an axis-aligned
+    model, parallel up to round-off (or a PCA normal's 1e-7) once turned; both rejected, a
+    pair tilted by 1e-3 rad is not (SHREC mesh 342, issue 28)."""
+    rotations = Rotation.random(5, random_state=0).as_matrix()
+    p1, p2 = one([0.0, 0.0, 0.0]), one([0.0, 0.0, 0.02])
+    for tilt, expected in ((0.0, False), (1e-7, False), (1e-3, True)):
+        # both normals off the line by the tilt: p1 is the source
+        n1, n2 = one([math.sin(tilt), 0.0, -math.cos(tilt)]), one([0.0, math.sin(tilt),
+                                                                    math.cos(tilt)])
+        for rotation in (np.eye(3), *rotations):
+            valid = pair_features(p1 @ rotation.T, n1 @ rotation.T, p2 @ rotation.T,
+                                  n2 @ rotation.T)[3]
+            assert valid[0] == expected, (tilt, rotation)
+
+
+def test_opposite_normals_give_one_half_turn_whatever_the_rotation():
+    """``f1`` of opposite normals is pi, never -pi (the sign of a zero), turned or not."""
+    p1, p2, normal = one([0.0, 0.0, 0.0]), one([0.1, 0.0, 0.02]), one([0.0, 0.0, 1.0])
+    for rotation in (np.eye(3), *Rotation.random(20, random_state=2).as_matrix()):
+        f1, _, _, valid = pair_features(p1 @ rotation.T, -normal @ rotation.T, p2 @ rotation.T,
+                                        normal @ rotation.T)
+        assert valid[0]
+        assert f1[0] == np.pi
+
+
+def test_fpfh_of_a_thin_slab_is_invariant_to_rotation():
+    # two 8 x 8 grids 0.02 apart (spacing 0.1), normals outward: each point's nearest
+    # neighbour is across the wall, on its normal's line
+    grid = np.stack(np.meshgrid(np.arange(8) * 0.1, np.arange(8) * 0.1, indexing="ij"),
+                    axis=-1).reshape(-1, 2)
+    points = np.concatenate([np.c_[grid, np.zeros(64)], np.c_[grid, np.full(64, 0.02)]])
+    normals = np.repeat([[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]], 64, axis=0)
+    hoods = knn_neighbourhoods(points, 5)
+    base = fpfh(points, normals, hoods)
+    for rotation in Rotation.random(3, random_state=1).as_matrix():
+        turned = fpfh(points @ rotation.T, normals @ rotation.T, hoods)
+        np.testing.assert_allclose(turned, base, atol=1e-9)
+
+
 def test_feature_bins_follow_pcl():
     bins = feature_bins(np.array([-np.pi, 0.0, np.pi]), np.array([-1.0, 0.0, 1.0]),
                         np.array([-1.0, 0.02, 1.0]))
