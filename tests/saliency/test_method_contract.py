@@ -83,8 +83,6 @@ REAL_ROTATION_MINIMUM = {
     # not PW's construct: on the four-legs mesh 398 nearest neighbours tie, round-off
     # picks one, and the orientation of a few normals follows (r 0.905 measured)
     "pw": 0.9,
-    # the bearing (342): r 0.983 under every rotation (cause not isolated)
-    "ls": 0.98,
     # the model fitted on the spiky shape, its invariant features: 0.9785 on mesh 398 under
     # rotation seed 0 (0.9997+ elsewhere), the k-nearest ties of PW's figure moving its
     # normal-variation features across a tree threshold

@@ -56,9 +56,6 @@ amplified at a few vertices; still a real change (noise, a moved feature) fails.
 ROUND_OFF_ONLY: dict[str, str] = {
     "ps": "the principal axis from eigh of the 33 x 33 scatter matrix instead of the SVD of the "
           "(N, 33) data: an exact but different solver (1 - r <= 7e-15 on the saved maps)",
-    "ls": "the mean of each point's smallest dissimilarities summed in increasing order inside "
-          "the kernel instead of in np.partition's order by np.mean: summation order "
-          "(1 - r <= 1.5e-15 on the saved maps)",
     "ss": "a different but exact eigensolver or another summation order moves the map by "
           "rounding only (the tolerance SS's maps were saved with)",
     "lee": "another summation order moves the map by rounding only (the tolerance Lee's maps "

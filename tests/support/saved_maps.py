@@ -35,6 +35,9 @@ Where the maps come from (:data:`SAVED`):
   below): SS's simplification grid along the principal axes, PW's normals
   along the principal axes, Tao's and Liu's tie-rounded descriptors and
   farthest-point near-ties broken by index. Same meshes as before.
+* LS saved again at 5c24657, when issue 28 changed FPFH on purpose (pairs parallel up to
+  round-off rejected, ``f1`` of opposite normals always pi): of LS's saved maps only mesh
+  82's moved (by 1.7e-3 of its scale at most; CS's and PS's maps did not move). Same meshes.
 
 Save the maps of a method that has none yet (on purpose only, with the code
 the later work is to be checked against; an existing file is never replaced)::
@@ -97,8 +100,9 @@ _BEFORE_SEED_SPEED_UP = SavedSet(ONE_PER_CLASS, "commit 540fb42 (tests/saved_map
                                                 "before the issue-22 speed-up")
 _ROTATION_INVARIANT = "commit 9cc694a (issue 28: rotation-invariant constructs)"
 SAVED: dict[str, SavedSet] = {
-    "cs": _BEFORE_PEER_SPEED_UP, "ls": _BEFORE_PEER_SPEED_UP,
-    "ps": _BEFORE_PEER_SPEED_UP,
+    "cs": _BEFORE_PEER_SPEED_UP, "ps": _BEFORE_PEER_SPEED_UP,
+    "ls": SavedSet(ONE_PER_CLASS, "commit 5c24657 (issue 28: FPFH pairs parallel up to "
+                                  "round-off rejected, f1 of opposite normals pi)"),
     "pw": SavedSet(ONE_PER_CLASS, "commit 751d184 (issue 28: normals along the principal axes)"),
     "ss": SavedSet(FIRST_EVEN, _ROTATION_INVARIANT), "lee": _BEFORE_MESH_SPEED_UP,
     "tao": SavedSet(ONE_PER_CLASS, _ROTATION_INVARIANT),
