@@ -84,7 +84,10 @@ HALF_TURN_TOLERANCE = 1e-5
 a pair not on the normal's line) is ``-pi`` or ``pi`` by the sign of a zero ``w . n_t``,
 which round-off decides once the model is turned; PCL bins them in its first and last bins
 of ``f1``. One angle, one bin: the last. The tolerance is :data:`PARALLEL_TOLERANCE`'s (the
-error of a PCA normal)."""
+error of a PCA normal). Likewise a target normal along ``v`` (``|f2| = 1``) has no angle in
+the ``(u, w)`` plane: ``atan2(0, 0) = 0`` on an axis-aligned model, any angle of the
+round-off once turned (233 of 88,872 pairs of SHREC mesh 324); where that plane's component
+is at most this long, ``f1 = 0``."""
 
 
 def pair_features(
@@ -99,7 +102,8 @@ def pair_features(
 
     Returns
     -------
-    f1 : (P,) float64, angle in radians in (-pi, pi] (see :data:`HALF_TURN_TOLERANCE`)
+    f1 : (P,) float64, angle in radians in (-pi, pi], 0 where it is undefined (see
+        :data:`HALF_TURN_TOLERANCE`)
     f2 : (P,) float64 in [-1, 1]
     f3 : (P,) float64 in [-1, 1]
     valid : (P,) bool
@@ -157,9 +161,13 @@ def _pair_feature(p1, n1, p2, n2, out):  # pragma: no cover - compiled
     w1 = u[2] * v0 - u[0] * v2
     w2 = u[0] * v1 - u[1] * v0
     out[1] = _dot(v0, v1, v2, target[0], target[1], target[2])
-    f1 = np.arctan2(_dot(w0, w1, w2, target[0], target[1], target[2]),
-                    _dot(u[0], u[1], u[2], target[0], target[1], target[2]))
-    # -pi and pi are one angle (opposite normals) in PCL's first and last bins: pi for both
+    along_w = _dot(w0, w1, w2, target[0], target[1], target[2])
+    along_u = _dot(u[0], u[1], u[2], target[0], target[1], target[2])
+    f1 = np.arctan2(along_w, along_u)
+    # -pi and pi are one angle (opposite normals) in PCL's first and last bins: pi for both;
+    # a target normal along v has no angle in the (u, w) plane: 0, atan2(0, 0)
+    if along_w * along_w + along_u * along_u <= HALF_TURN_TOLERANCE * HALF_TURN_TOLERANCE:
+        f1 = 0.0
     out[0] = np.pi if f1 < HALF_TURN_TOLERANCE - np.pi else f1
     out[2] = f3
     return True

@@ -91,6 +91,19 @@ def test_opposite_normals_give_one_half_turn_whatever_the_rotation():
         assert f1[0] == np.pi
 
 
+def test_a_target_normal_along_v_has_angle_zero_whatever_the_rotation():
+    """``f1 = atan2(w . n_t, u . n_t)`` of a target normal along ``v`` is atan2(0, 0): 0,
+    turned or not (round-off would give any angle; SHREC mesh 324)."""
+    p1, p2 = one([0.0, 0.0, 0.0]), one([0.1, 0.0, 0.0])
+    n1, n2 = one([0.0, 0.0, 1.0]), one([0.0, 1.0, 0.0])  # v = d x u along -y
+    for rotation in (np.eye(3), *Rotation.random(20, random_state=3).as_matrix()):
+        f1, f2, _, valid = pair_features(p1 @ rotation.T, n1 @ rotation.T, p2 @ rotation.T,
+                                         n2 @ rotation.T)
+        assert valid[0]
+        assert abs(f2[0]) == pytest.approx(1.0)
+        assert f1[0] == 0.0
+
+
 def test_fpfh_of_a_thin_slab_is_invariant_to_rotation():
     # two 8 x 8 grids 0.02 apart (spacing 0.1), normals outward: each point's nearest
     # neighbour is across the wall, on its normal's line
