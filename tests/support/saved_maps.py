@@ -38,6 +38,9 @@ Where the maps come from (:data:`SAVED`):
 * LS saved again at 5c24657, when issue 28 changed FPFH on purpose (pairs parallel up to
   round-off rejected, ``f1`` of opposite normals always pi): of LS's saved maps only mesh
   82's moved (by 1.7e-3 of its scale at most; CS's and PS's maps did not move). Same meshes.
+* CS saved again at 65e5bfa, when FPFH's ``f1`` of a target normal along ``v`` became 0:
+  of CS's saved maps only mesh 322's moved (by 6.3e-3 of its scale, r 1.000; LS's and PS's
+  did not move). Same meshes.
 
 Save the maps of a method that has none yet (on purpose only, with the code
 the later work is to be checked against; an existing file is never replaced)::
@@ -100,7 +103,9 @@ _BEFORE_SEED_SPEED_UP = SavedSet(ONE_PER_CLASS, "commit 540fb42 (tests/saved_map
                                                 "before the issue-22 speed-up")
 _ROTATION_INVARIANT = "commit 9cc694a (issue 28: rotation-invariant constructs)"
 SAVED: dict[str, SavedSet] = {
-    "cs": _BEFORE_PEER_SPEED_UP, "ps": _BEFORE_PEER_SPEED_UP,
+    "cs": SavedSet(ONE_PER_CLASS, "commit 65e5bfa (issue 28: FPFH f1 of a target normal "
+                                  "along v is 0)"),
+    "ps": _BEFORE_PEER_SPEED_UP,
     "ls": SavedSet(ONE_PER_CLASS, "commit 5c24657 (issue 28: FPFH pairs parallel up to "
                                   "round-off rejected, f1 of opposite normals pi)"),
     "pw": SavedSet(ONE_PER_CLASS, "commit 751d184 (issue 28: normals along the principal axes)"),
