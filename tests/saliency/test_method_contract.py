@@ -80,8 +80,6 @@ REAL_ROTATION_MINIMUM = {
     # their README Known limits; the invariant readings are frame="principal"
     "cs": 0.85,
     "lee": 0.95,
-    # the bearing (342): r 0.983 under every rotation (cause not isolated)
-    "ls": 0.98,
     # the model fitted on the spiky shape, its invariant features: 0.9785 on mesh 398 under
     # rotation seed 0 (0.9996+ elsewhere, seeds 0-4), unchanged by the k-nearest ties broken
     # by index (PW's figure); there its FPFH rarity and entropy move (0.12 and 0.05 of their
