@@ -35,9 +35,10 @@ Where the maps come from (:data:`SAVED`):
   below): SS's simplification grid along the principal axes, PW's normals
   along the principal axes, Tao's and Liu's tie-rounded descriptors and
   farthest-point near-ties broken by index. Same meshes as before.
-* CS, LS, PS, PW: saved again after issue 28 broke the ties of the k-nearest
-  lists by index (:func:`saliency.geometry.tie_ordered_nearest`, ef5faf9) and
-  made FPFH's pair features leave no choice to round-off (5c24657, 65e5bfa):
+* PW saved again at ef5faf9, when issue 28 broke the ties of the k-nearest
+  lists by index (:func:`saliency.geometry.tie_ordered_nearest`); CS, LS and
+  PS at the merge of that with FPFH's pair features that leave no choice to
+  round-off (5c24657, 65e5bfa):
   their maps moved where neighbours tie or a pair's angle was a rounding
   error's (on a tie-free cloud, a jittered mesh 42, the maps were
   bit-identical before and after the first; of the saved maps the second
@@ -102,10 +103,13 @@ _BEFORE_MESH_SPEED_UP = SavedSet(FIRST_EVEN, "commit 08a6cbb (tests/peer_map_fix
 _BEFORE_SEED_SPEED_UP = SavedSet(ONE_PER_CLASS, "commit 540fb42 (tests/saved_maps.py), "
                                                 "before the issue-22 speed-up")
 _ROTATION_INVARIANT = "commit 9cc694a (issue 28: rotation-invariant constructs)"
-_TIES_BY_INDEX = SavedSet(ONE_PER_CLASS, "merge of ef5faf9 and 65e5bfa (issue 28: k-nearest "
-                                         "ties broken by index, FPFH's round-off rules)")
+_TIES_BY_INDEX = SavedSet(ONE_PER_CLASS, "commit ef5faf9 (issue 28: k-nearest ties broken by "
+                                         "index)")
+_TIES_AND_FPFH_RULES = SavedSet(ONE_PER_CLASS, "merge of ef5faf9 and 65e5bfa (issue 28: k-nearest "
+                                               "ties broken by index, FPFH's round-off rules)")
 SAVED: dict[str, SavedSet] = {
-    "cs": _TIES_BY_INDEX, "ls": _TIES_BY_INDEX, "ps": _TIES_BY_INDEX, "pw": _TIES_BY_INDEX,
+    "cs": _TIES_AND_FPFH_RULES, "ls": _TIES_AND_FPFH_RULES, "ps": _TIES_AND_FPFH_RULES,
+    "pw": _TIES_BY_INDEX,
     "ss": SavedSet(FIRST_EVEN, _ROTATION_INVARIANT), "lee": _BEFORE_MESH_SPEED_UP,
     "tao": SavedSet(ONE_PER_CLASS, _ROTATION_INVARIANT),
     "liu": SavedSet(ONE_PER_CLASS, _ROTATION_INVARIANT),
