@@ -10,7 +10,9 @@ Three runs (``pcsal run`` with ``--cv``; folders under ``--runs-dir``):
 
 Each scores the hand-made methods of :data:`HAND_MADE` and the learned
 recipes of :data:`RECIPES` (the centre bias is ``learned:features=pose``,
-fitted on the pose features only). Every recipe uses the fixed settings of
+fitted on the pose features only; on gaze, ``pose+view`` adds the normals and
+the coordinates in the file's frame, :mod:`saliency.learned._features`). Every
+recipe uses the fixed settings of
 :data:`saliency.learned._model.HGB_SETTINGS` and target ``map``: **no
 hyper-parameter search**, nothing chosen on any score. The report
 (``reports/learned/summary.md``) gives per run the mean scores, paired
@@ -72,7 +74,8 @@ def studies(data: Path) -> list[Study]:
                         f"learned:features=invariant+maps:{LANDMARK_MAPS}")
     gaze_recipes = (CENTRE_BIAS, "learned:features=invariant",
                     "learned:features=invariant+pose",
-                    f"learned:features=invariant+pose+maps:{GAZE_MAPS}")
+                    f"learned:features=invariant+pose+maps:{GAZE_MAPS}",
+                    "learned:features=pose+view", "learned:features=invariant+pose+view")
     return [
         Study("landmarks_model", landmarks, 5, "model", LANDMARK_MAPS.replace("+", ","),
               landmark_recipes),

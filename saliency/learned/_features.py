@@ -1,9 +1,10 @@
 """The per-point feature bank of the learned methods, each feature with its invariance declared.
 
-Every feature is computed on the shape centred on its centroid and divided
-by its bounding radius ``R`` (:meth:`ShapeGeometry.normalised`), so that all
-of them are invariant to translation and uniform scale; lengths below are in
-units of ``R``. Three groups, each a named **feature set**:
+Every feature but the ``view`` group's ``frame_*`` coordinates is computed
+on the shape centred on its centroid and divided by its bounding radius
+``R`` (:meth:`ShapeGeometry.normalised`), so that all of them are invariant
+to translation and uniform scale; lengths below are in units of ``R``. Four
+groups, each a named **feature set**:
 
 ``invariant`` (the default; every column rotation invariant)
     * ``curvedness_r{r}``, ``gaussian_r{r}``: quadric fits over balls of
@@ -29,13 +30,40 @@ units of ``R``. Three groups, each a named **feature set**:
     (not rotation invariant: height and depth), and ``centre_distance``,
     the distance to the centroid (rotation invariant).
 
+``view`` (opt-in: what a viewer of the shape in its file's frame sees)
+    * ``normal_x``, ``normal_y``, ``normal_z``: the unit surface normal in
+      the file's axes, which way the surface faces (visibility: a surface
+      facing away from the viewer is not seen). PCA normals over the
+      :data:`NORMAL_NEIGHBOURS` nearest points, oriented as the geometry
+      layer orients them (:meth:`ShapeGeometry.normals`: consistent along
+      the surface, outward on closed surfaces). Not rotation invariant:
+      they turn with the shape (translation and scale invariant);
+    * ``frame_x``, ``frame_y``, ``frame_z``: the coordinates as the file
+      gives them, in its units and about its origin (not centred, not
+      scaled): the position in the frame the shape is shown in, where the
+      ``pose`` columns are relative to the shape's own centroid and radius
+      (height relative to eye level, depth toward the viewer). Neither
+      rotation nor translation nor scale invariant.
+
+    **[choice]** What the frame is, for the VR gaze data (Fandos 2022; its
+    README): every mesh was scaled and centred into a 2 m cube at the
+    origin and oriented one way in Blender before it was shown; the files
+    are in that frame (the farthest point 1 from the origin on 46 of the 48
+    training models; the points' centroid within 0.02 of the origin on 38,
+    up to 0.35 off on the others), with **+y up**
+    (the upright shapes' flat bases, house, bunny, michael3, lie at their
+    lowest ``y``). Which side the viewer stood on is not documented, so no
+    column assumes it: the trees learn the signs from the normal and the
+    coordinates. On datasets whose frame means nothing (SHREC) the group
+    has no meaning either, like ``pose``.
+
 ``maps:NAME+NAME...`` (stacking, the learned fusion)
     ``map:NAME``: the map of registered method ``NAME`` with its defaults.
     Rotation invariant when the method is (:data:`NOT_ROTATION_INVARIANT`
     lists those that are not, from the contract test's rotation table).
 
 A feature set is written ``invariant``, ``invariant+pose``,
-``invariant+maps:lee+cs`` (``+`` or ``,`` between items; every item after
+``invariant+pose+view``, ``invariant+maps:lee+cs`` (``+`` or ``,`` between items; every item after
 ``maps:`` that is a method name is stacked). :func:`parse_feature_set`
 reads it and :func:`feature_set_text` writes its canonical form.
 """
@@ -57,11 +85,14 @@ PCA_NEIGHBOURS = (10, 30, 90)
 FPFH_RADIUS = 0.02
 """Radius of the FPFH, in units of ``R`` (PS uses 0.01; twice that is less noisy on meshes)."""
 SPACING_NEIGHBOURS = 8
+NORMAL_NEIGHBOURS = 30
+"""Neighbours of the ``view`` group's normals: the middle PCA scale (:data:`PCA_NEIGHBOURS`),
+whose neighbourhoods the invariant columns have already found."""
 CENTRALITY_SOURCES = 16
 NOT_ROTATION_INVARIANT = frozenset({"scs"})
 """Methods whose maps change under rotation (tests/saliency/test_method_contract.py:
 ``ROTATION_CORRELATION`` None)."""
-GROUPS = ("invariant", "pose")
+GROUPS = ("invariant", "pose", "view")
 MAPS_PREFIX = "maps:"
 
 
@@ -84,6 +115,8 @@ def _geometric_columns() -> list[FeatureColumn]:
 POSE_COLUMNS = [FeatureColumn("pose_x", False, "pose"), FeatureColumn("pose_y", False, "pose"),
                 FeatureColumn("pose_z", False, "pose"),
                 FeatureColumn("centre_distance", True, "pose")]
+VIEW_COLUMNS = [FeatureColumn(f"{kind}_{axis}", False, "view")
+                for kind in ("normal", "frame") for axis in "xyz"]
 GEOMETRIC_COLUMNS = _geometric_columns()
 
 
@@ -96,9 +129,10 @@ class FeatureSet:
 
     @property
     def columns(self) -> list[FeatureColumn]:
-        """Every column, in matrix order: geometric, pose, then the stacked maps."""
+        """Every column, in matrix order: geometric, pose, view, then the stacked maps."""
         columns = [*(GEOMETRIC_COLUMNS if "invariant" in self.groups else []),
-                   *(POSE_COLUMNS if "pose" in self.groups else [])]
+                   *(POSE_COLUMNS if "pose" in self.groups else []),
+                   *(VIEW_COLUMNS if "view" in self.groups else [])]
         return columns + [FeatureColumn(f"map:{name}", name not in NOT_ROTATION_INVARIANT,
                                         f"{MAPS_PREFIX}{name}") for name in self.maps]
 
@@ -224,6 +258,11 @@ def _pose_columns(unit: ShapeGeometry) -> list[np.ndarray]:
     return [points[:, 0], points[:, 1], points[:, 2], np.linalg.norm(points, axis=1)]
 
 
+def _view_columns(shape: ShapeGeometry, unit: ShapeGeometry) -> list[np.ndarray]:
+    normals = unit.normals(min(NORMAL_NEIGHBOURS, unit.n_points - 1))  # as the shape's own
+    return [*normals.T, *shape.points.T]
+
+
 MapSource = Callable[[str], np.ndarray]
 """``name -> (N,) map`` of a registered method on the shape (stacked maps)."""
 
@@ -235,7 +274,8 @@ def feature_matrix(shape: ShapeGeometry, features: FeatureSet,
     Parameters
     ----------
     shape : ShapeGeometry
-        The shape (any frame; every feature is computed on its normalised copy).
+        The shape (any frame; every feature but ``frame_*`` is computed on its
+        normalised copy).
     features : FeatureSet
     method_map : callable, optional
         ``name -> (N,) map`` for the stacked maps; default: computed here
@@ -255,6 +295,8 @@ def feature_matrix(shape: ShapeGeometry, features: FeatureSet,
         columns += [_spacing_column(unit), _centrality_column(unit)]
     if "pose" in features.groups:
         columns += _pose_columns(unit)
+    if "view" in features.groups:
+        columns += _view_columns(shape, unit)
     for name in features.maps:
         try:
             columns.append(np.asarray(method_map(name) if method_map else _own_map(shape, name),

@@ -22,7 +22,7 @@ from saliency.learned import (
     write_model,
 )
 from saliency.learned import _model as model_module
-from tests.support.shapes import spiky_mesh
+from tests.support.shapes import fibonacci_sphere, spiky_mesh
 
 
 @pytest.fixture(scope="module")
@@ -58,12 +58,17 @@ def test_the_default_set_is_rotation_invariant_and_pose_is_not():
     assert not parse_feature_set("maps:scs").rotation_invariant
     pose = {c.name: c.invariant for c in parse_feature_set("pose").columns}
     assert pose == {"pose_x": False, "pose_y": False, "pose_z": False, "centre_distance": True}
+    assert not parse_feature_set("invariant,view").rotation_invariant
+    view = {c.name: c.invariant for c in parse_feature_set("view").columns}
+    assert view == {f"{kind}_{axis}": False for kind in ("normal", "frame") for axis in "xyz"}
+    assert parse_feature_set("view,pose,invariant").text() == "invariant+pose+view"
 
 
 def test_declared_invariance_holds_under_rotation(spiky):
-    """Columns declared invariant keep their values on the rotated shape; x, y, z do not."""
+    """Columns declared invariant keep their values on the rotated shape; coordinates and
+    normals do not."""
     vertices = spiky[0]
-    features = parse_feature_set("invariant,pose")
+    features = parse_feature_set("invariant,pose,view")
     rotation = Rotation.from_euler("zyx", [0.4, 1.2, -0.7]).as_matrix()
     before = feature_matrix(ShapeGeometry(vertices), features)
     after = feature_matrix(ShapeGeometry(vertices @ rotation.T), features)
@@ -71,7 +76,7 @@ def test_declared_invariance_holds_under_rotation(spiky):
         r = np.corrcoef(before[:, j], after[:, j])[0, 1]
         if column.invariant:
             assert r > 0.95, column.name
-        else:  # the coordinates move with the rotation
+        else:  # the coordinates and the normals move with the rotation
             assert np.abs(before[:, j] - after[:, j]).max() > 0.2, column.name
 
 
@@ -82,6 +87,32 @@ def test_pose_columns_are_the_normalised_coordinates(spiky):
     radius = np.linalg.norm(centred, axis=1).max()
     np.testing.assert_allclose(matrix[:, :3], centred / radius, atol=1e-12)
     np.testing.assert_allclose(matrix[:, 3], np.linalg.norm(centred, axis=1) / radius, atol=1e-12)
+
+
+def test_view_columns_turn_and_move_with_the_shape(spiky):
+    """The normals turn with a rotation (n -> R n) and ignore a shift and a scale; the frame
+    coordinates are the points as given."""
+    vertices = spiky[0]
+    view = parse_feature_set("view")
+    rotation = Rotation.from_euler("zyx", [0.4, 1.2, -0.7]).as_matrix()
+    before = feature_matrix(ShapeGeometry(vertices), view)
+    moved_points = 3.0 * vertices @ rotation.T + np.array([5.0, -2.0, 1.0])
+    moved = feature_matrix(ShapeGeometry(moved_points), view)
+    turned = before[:, :3] @ rotation.T
+    assert np.einsum("ij,ij->i", turned, moved[:, :3]).min() > 1 - 1e-6
+    np.testing.assert_allclose(before[:, 3:], vertices, atol=1e-12)
+    np.testing.assert_allclose(moved[:, 3:], moved_points, atol=1e-12)
+
+
+def test_view_normals_of_a_sphere_point_outward():
+    """On a sphere (off the origin, radius 4) every normal is the outward radial direction."""
+    centre = np.array([1.0, -2.0, 0.5])
+    points = fibonacci_sphere(3000, radius=4.0) + centre
+    matrix = feature_matrix(ShapeGeometry(points), parse_feature_set("view"))
+    radial = (points - centre) / 4.0
+    np.testing.assert_allclose(np.linalg.norm(matrix[:, :3], axis=1), 1.0, atol=1e-9)
+    assert np.einsum("ij,ij->i", matrix[:, :3], radial).min() > 0.999
+    np.testing.assert_allclose(matrix[:, 3:], points, atol=1e-12)
 
 
 @pytest.mark.parametrize("target", ["map", "positives"])
