@@ -11,9 +11,16 @@ predict, and a file outlives scikit-learn's private layouts.
   (target ``positives``) or ``...Regressor`` (target ``map``), fixed
   settings (:data:`HGB_SETTINGS`, no search). Each tree is stored as its
   node arrays (feature, threshold, missing-go-left, children, leaf flag,
-  value); prediction walks every tree for all points at once, one depth
-  level per step (numeric splits ``x <= threshold`` go left, NaN follows
-  ``missing_go_to_left``), exactly as scikit-learn's predictor does.
+  value). A row reaches the leaf scikit-learn's predictor reaches (numeric
+  splits ``x <= threshold`` go left, NaN follows ``missing_go_to_left``),
+  found without walking the trees: QuickScorer (Lucchese et al., SIGIR
+  2015). The leaves of a tree are numbered left to right; a split that a
+  row fails (goes right) rules out the leaves of its left subtree, a bit
+  mask; the leaf reached is the lowest leaf no failed split rules out. Per
+  feature the splits of all trees are sorted by threshold, so a row visits
+  only the splits it fails (and stops at the first it passes), with no
+  unpredictable branch. The leaf values are summed in tree order, as a walk
+  sums them: the same sums bit for bit (at most 64 leaves a tree).
 * ``linear``: standardised features and :class:`~sklearn.linear_model.LogisticRegression`
   (``positives``) or :class:`~sklearn.linear_model.Ridge` (``map``):
   mean, scale, coefficients, intercept.
@@ -136,16 +143,12 @@ class LearnedModel:
         return ((matrix - a["mean"]) / a["scale"]) @ a["coef"] + float(a["intercept"])
 
     def _raw_hgb(self, matrix: np.ndarray) -> np.ndarray:
-        a = self.arrays
         matrix = np.ascontiguousarray(matrix)
-        trees = (a["tree_offsets"][:-1].astype(np.int64), a["leaf"].astype(np.bool_),
-                 a["feature"].astype(np.int64), a["threshold"].astype(np.float64),
-                 a["missing_left"].astype(np.bool_), a["left"].astype(np.int64),
-                 a["right"].astype(np.int64), a["value"].astype(np.float64))
-        # each row walks the trees on its own: blocks of rows in threads, the same sums
-        sums = over_row_blocks(len(matrix), lambda start, stop: _tree_sums(
-            matrix[start:stop], *trees))
-        return np.concatenate(sums) + float(a["baseline"])
+        splits = split_tables(self.arrays, matrix.shape[1])
+        # each row finds its leaves on its own: blocks of rows in threads, the same sums
+        sums = over_row_blocks(len(matrix), lambda start, stop: _leaf_sums(
+            matrix[start:stop], *splits))
+        return np.concatenate(sums) + float(self.arrays["baseline"])
 
     # ------------------------------------------------------------ importances
     def importances(self) -> dict[str, float]:
@@ -316,20 +319,131 @@ def _fit_linear(matrix, target, weights, classify, seed) -> dict[str, np.ndarray
             "intercept": np.asarray(float(np.ravel(fitted.intercept_)[0]))}
 
 
+# ------------------------------------------------------------------ prediction
+
+MAX_LEAVES = 64
+"""Leaves a tree may have: its leaf masks are 64-bit words (:data:`HGB_SETTINGS` gives 31)."""
+_DE_BRUIJN = 0x03F79D71B4CB0A89
+"""A de Bruijn sequence: ``(w & -w) * _DE_BRUIJN >> 58`` is distinct for every one-bit ``w``."""
+_LOWEST_BIT = np.zeros(64, dtype=np.int64)
+_LOWEST_BIT[[((1 << bit) * _DE_BRUIJN % 2**64) >> 58 for bit in range(64)]] = np.arange(64)
+"""Index of the lowest set bit of ``w``, looked up at ``(w & -w) * _DE_BRUIJN >> 58``."""
+
+
+def split_tables(arrays: dict[str, np.ndarray], n_features: int) -> tuple:
+    """The stored trees as QuickScorer's tables (see the module docstring).
+
+    Returns
+    -------
+    tuple
+        ``(starts, thresholds, trees, masks, nan_right, leaf_values, leaf_starts,
+        lowest_bit)``: the splits sorted by feature then threshold (feature
+        ``f``'s are ``starts[f]:starts[f + 1]``), each with its threshold,
+        tree, mask of the leaves left when it fails, and whether NaN fails
+        it; every tree's leaf values left to right, tree ``t``'s from
+        ``leaf_starts[t]``; :data:`_LOWEST_BIT`.
+
+    Raises
+    ------
+    ValueError
+        A tree with more than :data:`MAX_LEAVES` leaves, or a split on a
+        column the matrix does not have.
+    """
+    leaf = arrays["leaf"].astype(np.bool_)
+    left, right = arrays["left"].astype(np.int64), arrays["right"].astype(np.int64)
+    roots = arrays["tree_offsets"][:-1].astype(np.int64)
+    tree, rank, masks = _leaf_ranks_and_masks(roots, leaf, left, right)
+    if rank.max(initial=0) >= MAX_LEAVES:
+        raise ValueError(f"hgb: a tree has {rank.max() + 1} leaves, more than the "
+                         f"{MAX_LEAVES} prediction handles")
+    split = np.flatnonzero(~leaf)
+    feature, threshold = arrays["feature"][split], arrays["threshold"][split]
+    if feature.max(initial=0) >= n_features:
+        raise ValueError(f"hgb: a split on column {feature.max()} of {n_features}")
+    split = split[np.lexsort((threshold, feature))]
+    starts = np.searchsorted(arrays["feature"][split], np.arange(n_features + 1))
+    leaves = np.flatnonzero(leaf)
+    leaves = leaves[np.lexsort((rank[leaves], tree[leaves]))]
+    leaf_starts = np.searchsorted(tree[leaves], np.arange(len(roots)))
+    return (starts.astype(np.int64), arrays["threshold"][split].astype(np.float64), tree[split],
+            masks[split], ~arrays["missing_left"][split].astype(np.bool_),
+            arrays["value"][leaves].astype(np.float64), leaf_starts.astype(np.int64),
+            _LOWEST_BIT)
+
+
+@numba.njit(cache=True)
+def _leaf_ranks_and_masks(roots, leaf, left, right):  # pragma: no cover - compiled
+    """Per node: its tree; per leaf its rank left to right in its tree; per split the mask
+    of its tree's leaves that are not in its left subtree. Loops over nodes (thousands)."""
+    n = leaf.shape[0]
+    tree = np.zeros(n, np.int64)
+    rank = np.full(n, -1, np.int64)
+    first = np.zeros(n, np.int64)  # lowest and highest leaf rank below each node
+    last = np.zeros(n, np.int64)
+    masks = np.zeros(n, np.uint64)
+    stack = np.empty(n + 1, np.int64)
+    visited = np.empty(n, np.int64)  # pre-order, left before right: leaves in rank order
+    for t in range(roots.shape[0]):
+        top, count, leaves = 0, 0, 0
+        stack[0] = roots[t]
+        while top >= 0:
+            node = stack[top]
+            top -= 1
+            tree[node] = t
+            visited[count] = node
+            count += 1
+            if leaf[node]:
+                rank[node] = leaves
+                leaves += 1
+            else:
+                stack[top + 1] = right[node]
+                stack[top + 2] = left[node]
+                top += 2
+        for k in range(count - 1, -1, -1):  # children before their parent
+            node = visited[k]
+            if leaf[node]:
+                first[node] = rank[node]
+                last[node] = rank[node]
+            else:
+                first[node] = first[left[node]]
+                last[node] = last[right[node]]
+        for k in range(count):
+            node = visited[k]
+            if not leaf[node]:
+                ruled_out = np.uint64(0)
+                for bit in range(first[left[node]], min(last[left[node]] + 1, 64)):
+                    ruled_out |= np.uint64(1) << np.uint64(bit)
+                masks[node] = ~ruled_out
+    return tree, rank, masks
+
+
 @numba.njit(cache=True, nogil=True)
-def _tree_sums(matrix, roots, leaf, feature, threshold, missing_left, left, right,
-               value):  # pragma: no cover - compiled
-    """Each row's sum of the trees' leaf values: every row walks every tree from its root
-    (NaN goes the way ``missing_left`` says, else left iff ``x <= threshold``)."""
+def _leaf_sums(matrix, starts, thresholds, trees, masks, nan_right, leaf_values, leaf_starts,
+               lowest_bit):  # pragma: no cover - compiled
+    """Each row's sum of its leaves' values, in tree order (QuickScorer, the module docstring):
+    a split fails when ``x > threshold``, or when ``x`` is NaN and NaN goes right."""
+    n_trees = leaf_starts.shape[0]
     out = np.zeros(matrix.shape[0])
+    alive = np.empty(n_trees, np.uint64)
+    everything = ~np.uint64(0)
+    de_bruijn = np.uint64(_DE_BRUIJN)
     for i in range(matrix.shape[0]):
+        alive[:] = everything
+        for f in range(matrix.shape[1]):
+            x = matrix[i, f]
+            if np.isnan(x):
+                for k in range(starts[f], starts[f + 1]):
+                    if nan_right[k]:
+                        alive[trees[k]] &= masks[k]
+            else:
+                for k in range(starts[f], starts[f + 1]):
+                    if x <= thresholds[k]:
+                        break  # sorted: every later split of this feature is passed too
+                    alive[trees[k]] &= masks[k]
         total = 0.0
-        for root in roots:
-            node = root
-            while not leaf[node]:
-                x = matrix[i, feature[node]]
-                go_left = missing_left[node] if np.isnan(x) else x <= threshold[node]
-                node = left[node] if go_left else right[node]
-            total += value[node]
+        for t in range(n_trees):
+            word = alive[t]
+            lowest = word & (~word + np.uint64(1))
+            total += leaf_values[leaf_starts[t] + lowest_bit[(lowest * de_bruijn) >> np.uint64(58)]]
         out[i] = total
     return out

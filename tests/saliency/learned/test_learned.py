@@ -129,6 +129,15 @@ def test_stored_trees_predict_what_scikit_learn_predicts(rows, target, tmp_path)
     read_back = read_model(write_model(fitted, tmp_path / "m.npz"))
     np.testing.assert_allclose(read_back.predict(matrix), expected, atol=1e-12)
     assert abs(sum(read_back.importances().values()) - 1) < 1e-9
+    # rows it was not fitted on, NaN in some (each split sends NaN its stored way)
+    rng = np.random.default_rng(5)
+    probe = model_module.rounded(matrix + 0.05 * rng.standard_normal(matrix.shape)
+                                 * matrix.std(axis=0))
+    probe[::7, 0] = np.nan
+    probe[::5, rng.integers(matrix.shape[1], size=len(probe[::5]))] = np.nan
+    expected = (np.clip(reference.predict(probe), 0, 1) if target == "map"
+                else reference.predict_proba(probe)[:, 1])
+    np.testing.assert_allclose(read_back.predict(probe), expected, atol=1e-12)
 
 
 def test_the_linear_model_is_scikit_learns(rows, tmp_path):
