@@ -6,12 +6,16 @@
   memory (``tracemalloc``) printed; the issue's budget is 5 minutes on 2 cores.
 * ``test_predict_against_scs``: ``learned`` (invariant features) and ``scs`` on
   the same 20,000-point cloud; the budget is the features' cost plus 2x SCS.
+  Each of the three is timed :data:`ROUNDS` times, interleaved, on a fresh
+  shape each time, and the fastest of each is compared (on a shared machine
+  one slow round of the features alone moved the difference by 0.1 s).
 
 Run: ``pytest benchmarks/perf/bench_learned.py --benchmark-only -s``.
 """
 
 from __future__ import annotations
 
+import time
 import tracemalloc
 
 import numpy as np
@@ -22,6 +26,7 @@ from saliency.geometry import ShapeGeometry
 from saliency.learned import feature_matrix, fit_model, parse_feature_set, write_model
 
 FEATURES = "invariant+maps:lee+leifman+wu+cs+liu"
+ROUNDS = 3
 
 
 def test_fit_190_models(benchmark):
@@ -54,15 +59,22 @@ def test_predict_against_scs(benchmark, tmp_path):
     learned = make_method("learned", model=str(path))
     learned.compute(points)  # compile the kernels first
     make_method("scs").compute(points)
-    import time
 
-    start = time.perf_counter()
-    make_method("scs").compute(points)
-    scs_seconds = time.perf_counter() - start
-    start = time.perf_counter()
-    feature_matrix(ShapeGeometry(points), features)
-    feature_seconds = time.perf_counter() - start
+    def seconds(work) -> float:
+        start = time.perf_counter()
+        work()
+        return time.perf_counter() - start
+
+    times = {"scs": [], "features": [], "learned": []}
+    for _ in range(ROUNDS):
+        times["scs"].append(seconds(lambda: make_method("scs").compute(points)))
+        times["features"].append(seconds(lambda: feature_matrix(ShapeGeometry(points), features)))
+        times["learned"].append(seconds(lambda: learned.compute(points)))
     benchmark.pedantic(learned.compute, args=(points,), rounds=1, iterations=1)
-    print(f"\nscs {scs_seconds:.2f} s, features {feature_seconds:.2f} s, learned "
-          f"{benchmark.stats.stats.mean:.2f} s (budget: features + 2 x scs = "
-          f"{feature_seconds + 2 * scs_seconds:.2f} s)")
+    best = {name: min(values) for name, values in times.items()}
+    budget = best["features"] + 2 * best["scs"]
+    extra = best["learned"] - best["features"]  # the model file, the rounding, the trees
+    print(f"\nfastest of {ROUNDS}: scs {best['scs']:.2f} s, features {best['features']:.2f} s, "
+          f"learned {best['learned']:.2f} s (budget: features + 2 x scs = {budget:.2f} s; "
+          f"learned / budget {best['learned'] / budget:.2f}; learned - features "
+          f"{extra:.2f} s = {extra / best['scs']:.2f} x scs)")
