@@ -7,8 +7,14 @@
 * ``test_predict_against_scs``: ``learned`` (invariant features) and ``scs`` on
   the same 20,000-point cloud; the budget is the features' cost plus 2x SCS.
   Each of the three is timed :data:`ROUNDS` times, interleaved, on a fresh
-  shape each time, and the fastest of each is compared (on a shared machine
-  one slow round of the features alone moved the difference by 0.1 s).
+  shape each time, and the fastest of each is compared, in wall time and in
+  the process's CPU time (all threads): on a shared machine other jobs
+  stretch the wall time of one round of the features alone by more than the
+  trees cost, and the CPU time is the work itself. ``learned`` is its
+  features plus its prediction (the model file read and checked, the rows
+  rounded, the leaves found: nothing is computed twice), so the prediction
+  alone, on the features already computed, is also timed against 2x SCS:
+  the same bound without the features' round-to-round spread.
 
 Run: ``pytest benchmarks/perf/bench_learned.py --benchmark-only -s``.
 """
@@ -26,7 +32,7 @@ from saliency.geometry import ShapeGeometry
 from saliency.learned import feature_matrix, fit_model, parse_feature_set, write_model
 
 FEATURES = "invariant+maps:lee+leifman+wu+cs+liu"
-ROUNDS = 3
+ROUNDS = 5
 
 
 def test_fit_190_models(benchmark):
@@ -60,21 +66,26 @@ def test_predict_against_scs(benchmark, tmp_path):
     learned.compute(points)  # compile the kernels first
     make_method("scs").compute(points)
 
-    def seconds(work) -> float:
-        start = time.perf_counter()
+    def seconds(work) -> tuple[float, float]:
+        wall, cpu = time.perf_counter(), time.process_time()
         work()
-        return time.perf_counter() - start
+        return time.perf_counter() - wall, time.process_time() - cpu
 
-    times = {"scs": [], "features": [], "learned": []}
+    runs = {"scs": lambda: make_method("scs").compute(points),
+            "features": lambda: feature_matrix(ShapeGeometry(points), features),
+            "learned": lambda: learned.compute(points),
+            "prediction": lambda: learned.fitted_model().predict(matrix)}
+    times = {name: [] for name in runs}
     for _ in range(ROUNDS):
-        times["scs"].append(seconds(lambda: make_method("scs").compute(points)))
-        times["features"].append(seconds(lambda: feature_matrix(ShapeGeometry(points), features)))
-        times["learned"].append(seconds(lambda: learned.compute(points)))
+        for name, work in runs.items():
+            times[name].append(seconds(work))
     benchmark.pedantic(learned.compute, args=(points,), rounds=1, iterations=1)
-    best = {name: min(values) for name, values in times.items()}
-    budget = best["features"] + 2 * best["scs"]
-    extra = best["learned"] - best["features"]  # the model file, the rounding, the trees
-    print(f"\nfastest of {ROUNDS}: scs {best['scs']:.2f} s, features {best['features']:.2f} s, "
-          f"learned {best['learned']:.2f} s (budget: features + 2 x scs = {budget:.2f} s; "
-          f"learned / budget {best['learned'] / budget:.2f}; learned - features "
-          f"{extra:.2f} s = {extra / best['scs']:.2f} x scs)")
+    for clock, column in (("wall", 0), ("cpu", 1)):
+        best = {name: min(pair[column] for pair in pairs) for name, pairs in times.items()}
+        budget = best["features"] + 2 * best["scs"]
+        extra = best["learned"] - best["features"]  # the model file, the rounding, the trees
+        print(f"\n{clock}, fastest of {ROUNDS}: scs {best['scs']:.2f} s, features "
+              f"{best['features']:.2f} s, learned {best['learned']:.2f} s (budget: features + "
+              f"2 x scs = {budget:.2f} s; learned / budget {best['learned'] / budget:.2f}; "
+              f"learned - features {extra:.2f} s = {extra / best['scs']:.2f} x scs; prediction "
+              f"{best['prediction']:.3f} s = {best['prediction'] / best['scs']:.2f} x scs)")
