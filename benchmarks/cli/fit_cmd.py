@@ -85,7 +85,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_dataset_options(fit)
     add_metric_options(fit)
     fit.add_argument("--features", default="invariant",
-                     help="feature set: invariant (default), pose, maps:NAME,NAME..., "
+                     help="feature set: invariant (default), pose, view, maps:NAME,NAME..., "
                           "joined with , or + (e.g. invariant,pose or invariant,maps:lee,cs)")
     fit.add_argument("--target", choices=("map", "positives"), default="map",
                      help="regress the ground-truth map (default) or classify the positives")

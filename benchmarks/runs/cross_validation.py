@@ -40,7 +40,13 @@ from benchmarks.runs.fitting import Recipe, fit_recipe, model_features, write_fi
 from benchmarks.runs.specs import MethodSpec
 from datasets.io import atomic_write
 from datasets.model import Dataset
-from saliency.learned import FeatureSet, LearnedSaliency, file_sha256, parse_feature_set
+from saliency.learned import (
+    FEATURE_GROUPS,
+    FeatureSet,
+    LearnedSaliency,
+    file_sha256,
+    parse_feature_set,
+)
 
 GROUPS = ("model", "class")
 LEARNED = LearnedSaliency.name
@@ -196,8 +202,7 @@ def prepare_learned(dataset: Dataset, model_ids: Sequence[str], specs: Sequence[
         "checksum": source.cached_checksum(),
         "models": len(train.ids) if train is not None else len(ids)})
     needed = [parse_feature_set(Recipe.of(spec.params).features) for spec in recipes]
-    union = FeatureSet(tuple(g for g in ("invariant", "pose") if any(g in f.groups for f in
-                                                                     needed)),
+    union = FeatureSet(tuple(g for g in FEATURE_GROUPS if any(g in f.groups for f in needed)),
                        tuple(dict.fromkeys(m for f in needed for m in f.maps)))
     cache_features(source, list(train.ids) if train is not None else ids, union, cache, jobs)
     for spec in recipes:

@@ -21,6 +21,7 @@ from saliency.learned._features import (
     feature_set_text,
     parse_feature_set,
 )
+from saliency.learned._features import GROUPS as FEATURE_GROUPS
 from saliency.learned._model import (
     ESTIMATORS,
     TARGETS,
@@ -34,6 +35,7 @@ from saliency.learned._model import (
 
 __all__ = [
     "ESTIMATORS",
+    "FEATURE_GROUPS",
     "GEOMETRIC_COLUMNS",
     "POSE_COLUMNS",
     "TARGETS",
