@@ -61,13 +61,6 @@ ROUND_OFF_ONLY: dict[str, str] = {
 }
 """Method -> why its maps are not bit-identical to the saved ones even on the saving machine."""
 
-CHANGED_ON_PURPOSE: dict[tuple[str, str], str] = {
-    ("ps", "blob"): "a fix, not a speed-up (commit 039c046): the blobs' FPFH are constant up to "
-                    "round-off, and PS saved the eigenvector of the round-off (r = 0.13 with "
-                    "itself after a 1e-12 jitter); it now returns the constant map 0",
-}
-"""(method, synthetic class) -> why those saved maps are wrong; the map must now be constant."""
-
 METHODS = tuple(SAVED)
 FULL_SYNTHETIC_BY_DEFAULT = ("ss", "lee")
 """Methods whose every synthetic map is checked in a default run (the others: one per class)."""
@@ -87,9 +80,6 @@ def check_map(saved: dict[str, np.ndarray], method: str, part: str, model_id: st
               values: np.ndarray) -> None:
     """Assert that ``method``'s map of ``model_id`` has not moved from the saved one."""
     name = f"{method}:{key(part, model_id)}"
-    if part == "synthetic" and (method, model_id.rsplit("_", 1)[0]) in CHANGED_ON_PURPOSE:
-        assert np.ptp(values) == 0, f"{name} moved: it must be constant now"
-        return
     if BIT_IDENTICAL and method not in ROUND_OFF_ONLY:
         assert map_digest(values) == str(saved[key(part, model_id) + "/sha256"]), (
             f"{name} moved: not bit-identical (PCSAL_BIT_IDENTICAL)")
