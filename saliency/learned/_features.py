@@ -76,7 +76,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
-from saliency.geometry import ShapeGeometry, chi_square_rows
+from saliency.geometry import (
+    FARTHEST_TIE,
+    ShapeGeometry,
+    chi_square_rows,
+    farthest_point_sampling,
+)
 
 CURVATURE_RADII = (0.02, 0.05, 0.1)
 """Ball radii of the quadric curvatures, in units of ``R``."""
@@ -230,20 +235,11 @@ def _spacing_column(unit: ShapeGeometry) -> np.ndarray:
     return np.log(np.maximum(distances.mean(axis=1), 1e-12))
 
 
-def farthest_point_sources(points: np.ndarray, count: int) -> np.ndarray:
-    """``count`` farthest-point samples (Euclidean), starting at the point farthest from
-    the centroid: ``(count,)`` int64 indices, deterministic and order-free up to ties."""
-    count = min(count, len(points))
-    chosen = [int(np.argmax(np.linalg.norm(points - points.mean(axis=0), axis=1)))]
-    nearest = np.linalg.norm(points - points[chosen[0]], axis=1)
-    for _ in range(count - 1):  # a loop over samples (16), each step vectorised over points
-        chosen.append(int(np.argmax(nearest)))
-        nearest = np.minimum(nearest, np.linalg.norm(points - points[chosen[-1]], axis=1))
-    return np.asarray(chosen, dtype=np.int64)
-
-
 def _centrality_column(unit: ShapeGeometry) -> np.ndarray:
-    sources = farthest_point_sources(unit.points, CENTRALITY_SOURCES)
+    # the package's one sampler, near-ties to the lowest index (a rotation's round-off
+    # must not pick another of two equally far sources)
+    sources = farthest_point_sampling(unit.points, min(CENTRALITY_SOURCES, unit.n_points),
+                                      stop_at_coincident=False, tie=FARTHEST_TIE)
     distances = dijkstra(unit.surface_graph(), indices=sources)  # (S, N), inf across components
     finite = np.isfinite(distances)
     reached = finite.sum(axis=0)

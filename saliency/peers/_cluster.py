@@ -109,10 +109,10 @@ class ClusterSaliency(SaliencyMethod):
         ``"axes"`` (default, the authors' code): the coordinate axes, so the
         clusters, and the map, change when the shape is turned: over 20 SHREC
         dev meshes (the smallest of each class) x 5 random rotations the map
-        of the turned mesh correlates with the original's at min r 0.857,
+        of the turned mesh correlates with the original's at min r 0.854,
         median 0.982. ``"principal"``: the shape's own principal axes
         (:func:`saliency.geometry.principal_coordinates`), a rotation-invariant
-        reading (min r 0.999 there) that is not the authors'.
+        reading (min r 0.99999 there) that is not the authors'.
     """
 
     name = "cs"

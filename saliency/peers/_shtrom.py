@@ -26,18 +26,18 @@ sample of ``n_reference`` points, which keeps the cost linear in N (the
 paper's own speed-ups are not specified precisely enough to copy);
 ``alpha = 3`` (Goferman et al.'s constant), ``sigma = 0.1 R``.
 
-Rotation: min Pearson r 0.9990 between the map of a turned mesh and the
-original's (20 SHREC dev meshes x 5 random rotations; the bearing, mesh 342,
-0.9997). It was 0.983 on the bearing: FPFH counted the pairs across its thin
-walls, on a normal's line, which are exactly parallel on the axis-aligned model
-(PCL rejects them) but not once turned; see
+Rotation: min Pearson r 0.9991 between the map of a turned mesh and the
+original's (20 SHREC dev meshes x 5 random rotations; mesh 324 is the least;
+the bearing, mesh 342, 1.000000). It was 0.983 on the bearing: FPFH counted the
+pairs across its thin walls, on a normal's line, which are exactly parallel on
+the axis-aligned model (PCL rejects them) but not once turned; see
 :data:`saliency.geometry._fpfh.PARALLEL_TOLERANCE` (and
 :data:`~saliency.geometry._fpfh.HALF_TURN_TOLERANCE` for ``f1``, 0.9974 -> 0.9991
-on mesh 324). What is left on the bearing comes from nearest neighbours tied in
-exact arithmetic (its regular rings), which round-off orders (an index rule for
-those ties gave r 0.99999 there, not adopted: the k-nearest lists are every
-method's); the association (foci: the 20 % most distinct points, 72 % of the
-bearing's low-scale distinctness being exactly 0) amplifies it.
+on mesh 324). The rest on the bearing came from nearest neighbours tied in exact
+arithmetic (its regular rings), which round-off ordered; the k-nearest lists now
+break such ties by index (:func:`saliency.geometry.tie_ordered_nearest`). The
+association (foci: the 20 % most distinct points, 72 % of the bearing's low-scale
+distinctness being exactly 0) amplifies whatever is left.
 """
 
 from __future__ import annotations

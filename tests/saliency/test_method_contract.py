@@ -80,12 +80,6 @@ REAL_ROTATION_MINIMUM = {
     # their README Known limits; the invariant readings are frame="principal"
     "cs": 0.85,
     "lee": 0.95,
-    # the model fitted on the spiky shape, its invariant features: 0.9785 on mesh 398 under
-    # rotation seed 0 (0.9996+ elsewhere, seeds 0-4), unchanged by the k-nearest ties broken
-    # by index (PW's figure); there its FPFH rarity and entropy move (0.12 and 0.05 of their
-    # scale; FPFH cause not isolated) and, under seed 0 only, the geodesic centrality (0.02:
-    # two farthest-point sources tie, and round-off picks another second source)
-    "learned": 0.97,
 }
 """Method -> documented least Pearson r of a real mesh's map under rotation (default 0.99).
 

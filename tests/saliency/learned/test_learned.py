@@ -80,6 +80,19 @@ def test_declared_invariance_holds_under_rotation(spiky):
             assert np.abs(before[:, j] - after[:, j]).max() > 0.2, column.name
 
 
+def test_geodesic_centrality_turns_with_a_symmetric_shape():
+    """On an exactly symmetric shape many points are equally far: the sources, and so the
+    centrality, must not follow the round-off of a rotation (issue 28)."""
+    vertices, faces, _ = spiky_mesh(subdivisions=3)  # no jitter: ties everywhere
+    features = parse_feature_set("invariant")
+    column = features.names.index("geodesic_centrality")
+    before = feature_matrix(ShapeGeometry(vertices, faces), features)[:, column]
+    for seed in range(3):
+        rotation = Rotation.random(random_state=seed).as_matrix()
+        after = feature_matrix(ShapeGeometry(vertices @ rotation.T, faces), features)[:, column]
+        np.testing.assert_allclose(after, before, rtol=0, atol=1e-9)
+
+
 def test_pose_columns_are_the_normalised_coordinates(spiky):
     vertices, _, _ = spiky
     matrix = feature_matrix(ShapeGeometry(vertices), parse_feature_set("pose"))
