@@ -99,9 +99,7 @@ def check_dataset(
         An id not in the dataset.
     """
     ids = list(dataset.ids if model_ids is None else model_ids)
-    unknown = sorted(set(ids) - set(dataset.ids))
-    if unknown:
-        raise ValueError(f"models: unknown id(s) {', '.join(unknown[:10])} in {dataset.name}")
+    dataset.check_ids(ids)
     rows, errors = [], []
     for model_id in ids:
         try:

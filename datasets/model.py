@@ -291,6 +291,12 @@ class Dataset:
     def __len__(self) -> int:
         return len(self.ids)
 
+    def check_ids(self, model_ids: Sequence[str], option: str = "models") -> None:
+        """``ValueError`` naming ``option`` and up to ten of ``model_ids`` not in the dataset."""
+        unknown = sorted(set(model_ids) - set(self.ids))
+        if unknown:
+            raise ValueError(f"{option}: unknown id(s) {', '.join(unknown[:10])} in {self.name}")
+
     def __iter__(self) -> Iterator[Model]:
         for model_id in self.ids:
             yield self.load(model_id)

@@ -47,9 +47,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
     recipe = Recipe(feature_set_text(args.features), args.target, args.model)
     dataset = make_dataset(args.dataset, dataset_options(args))
     ids = model_ids(args) or list(dataset.ids)
-    unknown = sorted(set(ids) - set(dataset.ids))
-    if unknown:
-        raise ValueError(f"--models: unknown id(s) {', '.join(unknown[:10])} in {dataset.name}")
+    dataset.check_ids(ids, "--models")
     check_cv_folds(args.cv_folds, dataset, ids, args.group, args.seed)
     cache = MapCache(args.cache_dir, enabled=not args.no_cache)
     scores = None

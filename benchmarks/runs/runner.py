@@ -288,9 +288,7 @@ def check_arguments(
     check_writable(run_dir, "run folder")
     ids = list(dataset.ids)
     if model_ids is not None:
-        unknown = sorted(set(model_ids) - set(ids))
-        if unknown:
-            raise ValueError(f"models: unknown id(s) {', '.join(unknown[:10])} in {dataset.name}")
+        dataset.check_ids(model_ids)
         wanted = set(model_ids)
         ids = [i for i in ids if i in wanted]
     if not ids:

@@ -206,7 +206,7 @@ def read_model(path: str | os.PathLike) -> LearnedModel:
         raise ValueError(f"learned model {path}: written by pcsal {header.get('pcsal')}, but "
                          f"this is pcsal {installed}; fit it again with this version")
     needed = {"hgb": ("tree_offsets", "feature", "threshold", "missing_left", "left", "right",
-                      "leaf", "value", "gain", "baseline", "max_depth"),
+                      "leaf", "value", "gain", "baseline"),
               "linear": ("mean", "scale", "coef", "intercept")}.get(header.get("estimator"))
     if needed is None or header.get("target") not in TARGETS or any(
             key not in arrays for key in needed):
@@ -299,7 +299,6 @@ def _fit_hgb(matrix, target, weights, classify, seed) -> dict[str, np.ndarray]:
         "value": nodes["value"].astype(np.float64),
         "gain": np.nan_to_num(nodes["gain"].astype(np.float64)),
         "baseline": np.asarray(float(np.ravel(fitted._baseline_prediction)[0])),
-        "max_depth": np.asarray(int(nodes["depth"].max()) + 1),
     }
 
 

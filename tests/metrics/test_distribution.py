@@ -288,6 +288,7 @@ def test_emd_samples_are_spread_and_seeded():
     mesh = grid_mesh(10, 10)
     samples = emd_support(mesh, 4, seed=0).samples
     assert len(set(samples)) == 4
+    # vertex indices, compared within one process: exact equality is the seeded determinism
     assert np.array_equal(samples, emd_support(mesh, 4, seed=0).samples)
     assert not np.array_equal(samples, emd_support(mesh, 4, seed=1).samples)
     corners = {0, 9, 90, 99}

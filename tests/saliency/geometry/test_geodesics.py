@@ -24,11 +24,13 @@ def test_geodesic_landmarks_are_farthest_points():
     np.testing.assert_allclose(distances[1], np.arange(11)[::-1])
 
 
-def test_geodesic_landmarks_match_scipy_dijkstra_bit_for_bit():
+def test_geodesic_landmarks_match_scipy_dijkstra():
     points = np.random.default_rng(6).normal(size=(1500, 3))
     graph = surface_graph(points, ShapeGeometry(points).surface_adjacency(8),
                           join_components=True)
     landmarks, distances = geodesic_landmarks(graph, 3, 6)
     for landmark, row in zip(landmarks, distances, strict=True):
         expected = csgraph.dijkstra(graph, directed=False, indices=landmark)
-        assert np.array_equal(row.view(np.int64), expected.view(np.int64))
+        # equal bit for bit on the machine that wrote this (path sums in the same order);
+        # another CPU or compiler may round a sum once more
+        np.testing.assert_allclose(row, expected, rtol=1e-12, atol=0)
